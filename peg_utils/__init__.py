@@ -1,3 +1,3 @@
-"""peg_utils: shared utilities of the PeGLearn reproduction (see DESIGN.md)."""
+"""peg_utils: the PeGLearn method core and one subpackage per experiment of the paper (docs/design.md)."""
 
 __version__ = "0.1.0"

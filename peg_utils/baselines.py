@@ -38,8 +38,8 @@ import numpy as np
 from sklearn.cluster import KMeans
 from sklearn.svm import SVC
 
-from .rl import sampling_tables
-from .survey import rank_levels
+from .rl.tabular import sampling_tables
+from .peglearn import rank_levels
 
 IRL_METHODS = ("maxent", "mce")
 

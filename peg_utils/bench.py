@@ -1,5 +1,5 @@
 """`make bench`: learn_graph against the literal Alg. 1 + Alg. 2 loop, its time/memory scaling, and
-the MiR env's steps/s (`peg_utils.bench_mir`).
+the MiR env's steps/s (`peg_utils.experiments.mir.bench`).
 
 Writes ``results/bench.json``. Each scaling point runs in a fresh process so that its peak RSS
 (``ru_maxrss``) is its own; the score matrix itself (m x n float64) is part of that peak.
@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from . import bench_mir
+from .experiments.mir import bench as bench_mir
 from .peglearn import learn_graph
 from .repro import ROOT, git_commit
 

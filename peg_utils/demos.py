@@ -1,6 +1,6 @@
 """Generate the committed demonstrations: ``python -m peg_utils.demos DOMAIN [--force]``.
 
-Each domain's generator lives in ``peg_utils.demos_<domain>`` and writes ``data/demos/<domain>/``
+Each domain's generator lives in ``peg_utils.experiments.<domain>.demos`` and writes ``data/demos/<domain>/``
 from fixed seeds; it refuses to overwrite existing files unless ``--force`` is given.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-DOMAINS = {"grid": "demos_grid", "car2d": "demos_car2d", "mir": "demos_mir", "driving": "demos_driving"}
+DOMAINS = ("grid", "car2d", "mir", "driving")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -17,7 +17,7 @@ def main(argv: list[str] | None = None) -> int:
     if not argv or argv[0] not in DOMAINS:
         print(f"usage: python -m peg_utils.demos {{{','.join(DOMAINS)}}} [--force]", file=sys.stderr)
         return 2
-    module = importlib.import_module(f"peg_utils.{DOMAINS[argv[0]]}")
+    module = importlib.import_module(f"peg_utils.experiments.{argv[0]}.demos")
     return module.main(argv[1:]) or 0
 
 

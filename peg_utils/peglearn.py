@@ -165,6 +165,19 @@ def dag_weights(adjacency) -> np.ndarray:
     return np.array([n - len(nx.ancestors(graph, v)) for v in range(n)], dtype=int)
 
 
+def rank_levels(values, tol: float = 0.0) -> np.ndarray:
+    """Eq. 2 weights of Alg. 1's local graph, vectorised over leading axes of ``values``.
+
+    ``rank_levels(v, tol)`` equals ``dag_weights(local_graph(v, tol))`` for a 1-D ``v``:
+    ``n - #{t : v_t - v_s >= tol (within TOL), v_t > v_s}``. The best spec gets n; ties share.
+    Used to turn stated priorities or regression coefficients into levels.
+    """
+    v = np.asarray(values, dtype=float)
+    d = v[..., :, None] - v[..., None, :]   # d[..., t, s] = v_t - v_s
+    better = (d > 0) & (d >= tol - TOL)
+    return v.shape[-1] - better.sum(axis=-2)
+
+
 @dataclass(frozen=True)
 class PerformanceGraph:
     """A learned performance graph over named specifications.

@@ -1,4 +1,4 @@
-"""The notebooks' harness: budget, seeding, figures, metrics.json and the summary (DESIGN.md §5, §8).
+"""The notebooks' harness: budget, seeding, figures, metrics.json and the summary (docs/design.md, sections 4-5).
 
 Where results go: at ``PEG_BUDGET=full`` into ``results/`` (committed); at ``fast`` (what
 ``make test`` runs) into ``results/_fast/`` (ignored by git), so a test run never replaces the
@@ -116,7 +116,7 @@ def git_commit() -> str:
 
 
 def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = None) -> Path:
-    """Write ``<results>/<notebook>/metrics.json`` atomically (schema: DESIGN.md §8).
+    """Write ``<results>/<notebook>/metrics.json`` atomically (schema: docs/design.md, section 5).
 
     Each row needs key, label, paper (None if the paper gives no number), reproduced, unit;
     n, ci95 and bound ("upper" when the paper's number is an upper bound such as "< 30 s",

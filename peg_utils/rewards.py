@@ -1,4 +1,4 @@
-"""LfD-STL reward inference, reconstructed (DESIGN.md §4).
+"""LfD-STL reward inference, reconstructed (docs/design.md, section 6).
 
 The paper hands its learned weights to LfD-STL (Puranic et al., CoRL 2020 / RA-L 2021), whose
 reward rule we do not have verbatim. This module implements the simplest rule that respects the

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from peg_utils import baselines as bl
-from peg_utils.envs.gridworld import GridWorldEnv
+from peg_utils.experiments.grid.env import GridWorldEnv
 
 
 def tiny(p=0.1):

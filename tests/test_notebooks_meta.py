@@ -1,4 +1,4 @@
-"""Every notebook follows DESIGN.md §5: a `parameters` cell reading PEG_BUDGET and a metrics writer."""
+"""Every notebook follows docs/design.md (section 4): a `parameters` cell reading PEG_BUDGET and a metrics writer."""
 
 import json
 from pathlib import Path

@@ -19,7 +19,7 @@ def edge_set(A, specs=None):
 # --- the literal transcription of Alg. 1 and Alg. 2: the oracle the vectorised code must equal ---
 
 def oracle_local(scores, eps):
-    """Alg. 1, line by line (tolerance 1e-9 as DESIGN.md §3 fixes)."""
+    """Alg. 1, line by line (tolerance 1e-9 as docs/design.md, section 3, fixes)."""
     n = len(scores)
     G = np.zeros((n, n))
     S = sorted(enumerate(scores), key=lambda p: -p[1])  # lines 3-5, stable order for ties
@@ -133,7 +133,7 @@ def test_dag_weights_chain_and_isolated():
     assert dag_weights(A).tolist() == [4, 3, 2, 4]
 
 
-# --- bad input (DESIGN.md §3) ---
+# --- bad input (docs/design.md, section 3) ---
 
 @pytest.mark.parametrize("Z, eps, specs, match", [
     ([1.0, 2.0], 0.0, None, "2-D"),

@@ -1,4 +1,4 @@
-"""Tests of peg_utils.rewards: the reconstructed LfD-STL reward inference (DESIGN.md §4)."""
+"""Tests of peg_utils.rewards: the reconstructed LfD-STL reward inference (docs/design.md, section 6)."""
 
 import numpy as np
 import pytest

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from peg_utils.jigsaws import CRITERIA, SYNTHETIC_MARK, SYNTHETIC_PREFIX, TASKS, write_meta_file
+from peg_utils.experiments.jigsaws.data import CRITERIA, SYNTHETIC_MARK, SYNTHETIC_PREFIX, TASKS, write_meta_file
 
 SURGEON_LEVELS = {"B": "N", "C": "I", "D": "E", "E": "E", "F": "I", "G": "N", "H": "N", "I": "N"}
 LEVEL_MEAN = {"N": 2.0, "I": 2.8, "E": 3.4}

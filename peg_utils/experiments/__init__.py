@@ -1,0 +1,1 @@
+"""One subpackage per paper section. Each imports the method core, never another experiment."""

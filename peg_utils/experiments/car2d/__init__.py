@@ -1,0 +1,1 @@
+"""2D kinematic car (App. "2D Driving Simulator"): env, scripted demonstrations, learned rewards and PPO."""

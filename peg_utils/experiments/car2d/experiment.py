@@ -1,0 +1,174 @@
+"""Notebook 02 (2-D car, paper Sec. 4.1): specs, DAGs, reward inference and reward maps.
+
+Specs (main-text numbering of Sec. 4.1; the appendix numbers the same formulas differently), in
+rtamt syntax over the signals of a `car2d.demos` trace, distances in the layout's units:
+
+* phi1 reach the goal: ``eventually(d_goal < GOAL_TOL)``
+* phi2 avoid the parked car: ``always(d_obs >= D_SAFE)`` (dSafe = 3)
+* phi3 stay in the workspace Box(30, 25): ``always(x >= 0 and x <= 30 and y >= 0 and y <= 25)``
+* phi4 reach the goal fast: ``eventually[0:T_FAST](d_goal < GOAL_TOL)``
+
+T_FAST is the time of the shortest lawful drive, the 2-D analogue of the grid world's BFS bound:
+accelerate at A_MAX from rest to V_REF = 0.75 V_MAX (fast but in control) and follow the shortest
+path that keeps d_obs >= dSafe (`car2d.safe_path_length`, 26.5 units); rounded up to the sampling
+period this is 9.6 s. All robustness values are distances in the same unit, so they are
+tanh-normalised with one common scale of 1.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from . import env as car2d
+from peg_utils.stl import Spec, normalize, score_matrix
+
+V_REF = 0.75 * car2d.V_MAX
+#: Deadline of phi4 (s): full throttle from rest to V_REF, then V_REF along the shortest safe path.
+T_FAST = round(math.ceil(round((car2d.safe_path_length() / V_REF + V_REF / (2 * car2d.A_MAX)) / car2d.DT, 6))
+               * car2d.DT, 10)
+
+SPECS = (
+    Spec("phi1", f"eventually(d_goal < {car2d.GOAL_TOL})", ("d_goal",), "reach the goal"),
+    Spec("phi2", f"always(d_obs >= {car2d.D_SAFE})", ("d_obs",), "avoid the parked car (d_obs >= 3)"),
+    Spec("phi3", "always((x >= {0}) and (x <= {1}) and (y >= {2}) and (y <= {3}))".format(*car2d.WORKSPACE),
+         ("x", "y"), "stay in the workspace Box(30, 25)"),
+    Spec("phi4", f"eventually[0:{T_FAST}](d_goal < {car2d.GOAL_TOL})", ("d_goal",),
+         f"reach the goal within {T_FAST} s"),
+)
+SPEC_NAMES = tuple(s.name for s in SPECS)
+
+
+def score_demos(demos, names=None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Raw robustness Z of every demo on SPECS and its tanh normalisation (scale 1), both (m, 4)."""
+    raw = score_matrix(SPECS, list(demos), dt=car2d.DT, names=names)
+    return raw, normalize(raw, "tanh", scale=1.0)
+
+
+#: Sec. 4.1, Fig. "Results for the 2-D autonomous driving simulator" (a): the paper's learned DAG.
+PAPER_EDGES = (("phi1", "phi2"), ("phi1", "phi3"), ("phi1", "phi4"), ("phi2", "phi4"), ("phi3", "phi4"))
+#: The LfD-STL user DAG: hard specs first (App.: the goal "depends on" obstacle and workspace), then
+#: the goal, then reaching it fast.
+USER_EDGES = (("phi2", "phi1"), ("phi3", "phi1"), ("phi1", "phi4"))
+#: Alg. 1/2 threshold on the tanh-normalised scores, fixed before looking at the data: 5% of the
+#: (-1, 1) range; the paper gives no value for this domain (its DAG leaves phi2, phi3 unordered,
+#: which at eps = 0 would need exactly equal means).
+EPS = 0.1
+#: Values of the non-positional state dims in the reward maps: heading along the lane, the good
+#: demonstrations' typical speed, so x' = v and the other rates 0.
+MAP_FIXED = {"theta": 0.0, "v": 2.5, "xdot": 2.5, "ydot": 0.0, "thetadot": 0.0, "vdot": 0.0}
+#: Per-budget sizes: reward-MLP epochs cap, PPO steps, evaluation episodes.
+BUDGETS = {"fast": {"max_epochs": 15, "timesteps": 8_192, "episodes": 20},
+           "full": {"max_epochs": 200, "timesteps": 300_000, "episodes": 100}}
+#: PPO settings (sb3 defaults otherwise); terminal states are absorbing (see `peg_utils.rl.sb3`).
+PPO_KWARGS = {"n_steps": 256, "batch_size": 256, "gamma": 0.99}
+N_ENVS = 4
+
+
+def adjacency(edges, specs=SPEC_NAMES) -> np.ndarray:
+    """(n, n) 0/1 adjacency of a DAG given as (u, v) pairs over ``specs``."""
+    index = {s: i for i, s in enumerate(specs)}
+    A = np.zeros((len(specs), len(specs)))
+    for u, v in edges:
+        if u not in index or v not in index:
+            raise ValueError(f"edge ({u}, {v}) names a spec not in {list(specs)}")
+        A[index[u], index[v]] = 1.0
+    return A
+
+
+def compare_edges(edges, reference) -> dict:
+    """Edges of ``edges`` also in ``reference`` (matched), only in ``edges`` (extra), only in ``reference``."""
+    ours, ref = {tuple(e[:2]) for e in edges}, {tuple(e[:2]) for e in reference}
+    return {"matched": sorted(ours & ref), "extra": sorted(ours - ref), "missing": sorted(ref - ours)}
+
+
+def demo_state_arrays(demos) -> list[np.ndarray]:
+    """The (L, 8) state arrays [x, y, theta, v, x', y', theta', v'] of the demonstrations."""
+    return [d[list(car2d.STATE_NAMES)].to_numpy(dtype=float) for d in demos]
+
+
+def infer_dag_rewards(demos, Z, dag_adjacency, seed: int = 0, **fit_kwargs) -> dict:
+    """LfD-STL reward inference for one DAG (rewards.py rule; k = 20, sigma = 0.03, MLP 2 x 200).
+
+    Returns a dict with the eq. 2 ``weights``, the demo scores ``r``, the ``model`` and the wall
+    time ``seconds`` of scoring plus inference.
+    """
+    from time import perf_counter
+
+    from peg_utils.peglearn import dag_weights
+    from peg_utils.rewards import demo_scores, infer_rewards
+
+    start = perf_counter()
+    weights = dag_weights(dag_adjacency)
+    r = demo_scores(Z, weights)
+    model = infer_rewards(demo_state_arrays(demos), r, car2d.STATE_LOW, car2d.STATE_HIGH, k=20, sigma=0.03,
+                          hidden=(200, 200), seed=seed, **fit_kwargs)
+    return {"weights": weights, "r": r, "model": model, "seconds": perf_counter() - start}
+
+
+def map_states(nx: int = 121, ny: int = 101, fixed=MAP_FIXED) -> tuple[np.ndarray, tuple]:
+    """States on an (ny, nx) grid over the workspace, other dims at ``fixed``; and the extent."""
+    x0, x1, y0, y1 = car2d.WORKSPACE
+    X, Y = np.meshgrid(np.linspace(x0, x1, nx), np.linspace(y0, y1, ny))
+    S = np.empty((X.size, len(car2d.STATE_NAMES)), dtype=np.float32)
+    S[:, 0], S[:, 1] = X.ravel(), Y.ravel()
+    for k, name in enumerate(car2d.STATE_NAMES[2:], start=2):
+        S[:, k] = fixed[name]
+    return S, (x0, x1, y0, y1)
+
+
+def reward_map(model, nx: int = 121, ny: int = 101, fixed=MAP_FIXED) -> tuple[np.ndarray, tuple]:
+    """The learned reward over (x, y), shape (ny, nx) (rows = y), and its extent."""
+    S, extent = map_states(nx, ny, fixed)
+    return model(S).reshape(ny, nx), extent
+
+
+def rank_correlation(a, b) -> float:
+    """Spearman rank correlation of two equally shaped reward maps (all cells)."""
+    from scipy.stats import spearmanr
+
+    a, b = np.ravel(a), np.ravel(b)
+    if a.shape != b.shape:
+        raise ValueError(f"maps differ in size: {a.size} vs {b.size}")
+    return float(spearmanr(a, b).statistic)
+
+
+def train_policy(reward_fn, timesteps: int, seed: int = 0, desc: str = "PPO"):
+    """PPO on `Car2DEnv` with the learned reward (terminal states absorbing, gamma 0.99)."""
+    from peg_utils.rl.sb3 import learned_reward_env, train
+
+    venv = learned_reward_env(car2d.Car2DEnv, reward_fn, n_envs=N_ENVS, seed=seed,
+                              absorbing_gamma=PPO_KWARGS["gamma"])
+    return train("PPO", venv, timesteps, seed=seed, desc=desc, **PPO_KWARGS)
+
+
+def rollout(policy, seed: int) -> pd.DataFrame:
+    """One deterministic episode of ``policy`` in `Car2DEnv` (reset with ``seed``): the states visited.
+
+    The frame's ``attrs["event"]`` is the final event ("goal", "collision", "left_workspace" or "horizon").
+    """
+    env = car2d.Car2DEnv()
+    obs, _ = env.reset(seed=seed)
+    states, done, info = [obs], False, {}
+    while not done:
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs, deterministic=True)[0])
+        states.append(obs)
+        done = terminated or truncated
+    frame = pd.DataFrame(np.array(states), columns=list(car2d.STATE_NAMES))
+    frame.attrs["event"] = info.get("event") or "horizon"
+    return frame
+
+
+def draw_demos(ax, demos, lw: float = 1.2, legend: bool = False):
+    """Overlay demonstration paths: good solid green shades, bad dashed red."""
+    good = [d for d in demos if d.attrs["label"] == "good"]
+    shades = iter(np.linspace(0.35, 0.85, max(len(good), 1)))
+    for d in demos:
+        bad = d.attrs["label"] == "bad"
+        color = "crimson" if bad else (0.1, next(shades), 0.3)
+        ax.plot(d["x"], d["y"], ls="--" if bad else "-", color=color, lw=lw, label=d.attrs["name"])
+    if legend:
+        ax.legend(fontsize=6, loc="upper right", ncol=2)
+    return ax

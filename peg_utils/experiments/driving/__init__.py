@@ -1,0 +1,1 @@
+"""Driving (paper: "CARLA Driving Simulator", App. "CARLA-AMT Survey"): highway env, demos, survey, analysis."""

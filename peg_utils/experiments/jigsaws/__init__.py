@@ -1,0 +1,1 @@
+"""JIGSAWS (App. "JIGSAWS"): the ratings loader and the per-expertise graph analysis."""

@@ -1,0 +1,217 @@
+"""Performance graphs from JIGSAWS Likert ratings: per-level graphs, mean tables, the bootstrap
+over trials, eps sensitivity and the comparison with a reference (the paper's) edge set.
+
+A trial is a demonstration and the six GRS elements are its scores, so a group's graph is
+`learn_graph` (Alg. 1 + Alg. 2) on that group's rows of ``CRITERIA``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+import networkx as nx
+import numpy as np
+import pandas as pd
+
+from .data import CRITERIA, SKILLS
+from peg_utils.peglearn import PerformanceGraph, learn_graph, local_graph, reduce_graph
+
+#: The groups of the paper's figure: each self-proclaimed level, then all surgeons together.
+GROUPS = (*SKILLS, "all")
+
+#: eps used by the notebook. Ratings are integers, so every local graph (Alg. 1) is the same for
+#: any eps in [0, 1]; Alg. 2 then thresholds mean differences, which are multiples of 1/n for a
+#: group of n trials (n = 8..39 here). eps = 0 keeps every non-zero mean difference in every group
+#: alike (any eps <= 1/39 gives identical graphs); a larger eps would drop one-vote differences
+#: in big groups but not in small ones. The bootstrap, not eps, then says which edges to trust.
+EPS = 0.0
+
+
+def level_groups(df: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """Rows of each skill level (E, I, N) and of all trials ("all"); raises if a level is empty."""
+    out = {}
+    for level in SKILLS:
+        rows = df[df["skill"] == level]
+        if rows.empty:
+            raise ValueError(f"no trials of skill level {level!r} in {df.attrs.get('source', 'the table')}")
+        out[level] = rows
+    out["all"] = df
+    return out
+
+
+def level_graphs(df: pd.DataFrame, eps: float = EPS) -> dict[str, PerformanceGraph]:
+    """`learn_graph` on the six criteria of each group in `GROUPS`."""
+    return {g: learn_graph(rows[list(CRITERIA)], eps) for g, rows in level_groups(df).items()}
+
+
+def mean_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Mean rating per criterion (and GRS total) for each group, with its number of trials ``n``."""
+    rows = {g: {"n": len(r), **r[[*CRITERIA, "grs_total"]].mean().to_dict()}
+            for g, r in level_groups(df).items()}
+    table = pd.DataFrame.from_dict(rows, orient="index")
+    table["n"] = table["n"].astype(int)
+    return table
+
+
+def edge_set(graph) -> set[tuple[str, str]]:
+    """Directed edges (u, v) of a PerformanceGraph, a networkx DiGraph or an iterable of pairs."""
+    if isinstance(graph, PerformanceGraph):
+        return {(u, v) for u, v, _ in graph.edges()}
+    if isinstance(graph, nx.DiGraph):
+        return set(graph.edges())
+    return {(str(u), str(v)) for u, v in graph}
+
+
+def compare_edges(learned, reference) -> dict:
+    """Compare a learned edge set with a reference one.
+
+    matched: same edge, same direction; reversed: a reference edge learned the other way;
+    missing: a reference pair with no edge either way; extra: a learned pair absent from the
+    reference either way. So reference = matched + reversed + missing edges and learned =
+    matched + reversed + extra.
+    """
+    got, ref = edge_set(learned), edge_set(reference)
+    matched = got & ref
+    reversed_ = {(u, v) for u, v in ref if (v, u) in got}
+    missing = ref - matched - reversed_
+    extra = {(u, v) for u, v in got if (u, v) not in ref and (v, u) not in ref}
+    lists = {"matched": matched, "reversed": reversed_, "missing": missing, "extra": extra}
+    return {"reference_edges": len(ref), "learned_edges": len(got),
+            **{k: len(v) for k, v in lists.items()},
+            **{f"{k}_list": sorted(v) for k, v in lists.items()}}
+
+
+def comparison_table(learned: Mapping, reference: Mapping) -> pd.DataFrame:
+    """`compare_edges` per group (keys of ``reference``) plus a total row; counts only."""
+    rows = {g: compare_edges(learned[g], reference[g]) for g in reference}
+    table = pd.DataFrame.from_dict(rows, orient="index")
+    counts = ["reference_edges", "learned_edges", "matched", "reversed", "missing", "extra"]
+    table = table[counts]
+    table.loc["total"] = table.sum()
+    return table
+
+
+def bootstrap_edges(Z, eps: float = EPS, n_boot: int = 1000, seed=0, clusters=None) -> np.ndarray:
+    """Edges of the graph learned on each of ``n_boot`` bootstrap resamples of the rows of Z.
+
+    Vectorised: Alg. 1 is run once per row; a resample's mean graph (Alg. 2, lines 2-3) is the
+    count-weighted mean of the rows' local graphs, then the reduction of lines 4-8 is applied to
+    all resamples at once. Identical to `learn_graph` on each resample (tested).
+
+    Parameters
+    ----------
+    Z : array-like or DataFrame, shape (m, n)
+    eps : float
+    n_boot : int
+    seed : int or numpy Generator
+    clusters : array-like of length m, optional
+        Resample whole clusters (e.g. surgeons) with replacement instead of single rows.
+
+    Returns
+    -------
+    ndarray of bool, shape (n_boot, n, n)
+        ``out[b, i, j]``: edge i -> j in resample b.
+    """
+    graph = learn_graph(Z, eps)  # validates Z and eps
+    arr = np.asarray(getattr(Z, "to_numpy", lambda: Z)(), dtype=float)
+    m, n = arr.shape
+    if not isinstance(n_boot, int | np.integer) or n_boot < 1:
+        raise ValueError(f"n_boot must be a positive integer, got {n_boot!r}")
+    rng = np.random.default_rng(seed)
+    if clusters is None:
+        inverse, k = np.arange(m), m
+    else:
+        labels = np.asarray(clusters)
+        if labels.shape != (m,):
+            raise ValueError(f"clusters must have one label per row ({m}), got shape {labels.shape}")
+        _, inverse = np.unique(labels, return_inverse=True)
+        k = int(inverse.max()) + 1
+    picks = rng.integers(0, k, size=(n_boot, k)) + k * np.arange(n_boot)[:, None]
+    weights = np.bincount(picks.ravel(), minlength=n_boot * k).reshape(n_boot, k)[:, inverse]
+    local = np.stack([local_graph(row, graph.eps) for row in arr]).reshape(m, n * n)
+    mean = (weights @ local / weights.sum(axis=1, keepdims=True)).reshape(n_boot, n, n)
+    return reduce_graph(mean, graph.eps) > 0
+
+
+def bootstrap_summary(boot: np.ndarray, graph: PerformanceGraph) -> dict:
+    """How much of ``graph`` survives resampling: its edges, how many recur in >= 95% / 80% of
+    the resamples, the least stable edge's frequency and the fraction of resamples giving
+    exactly the same edge set."""
+    freq = boot.mean(axis=0)
+    mask = graph.adjacency > 0
+    edge_freq = freq[mask]
+    same = (boot == mask).all(axis=(1, 2)).mean()
+    return {"edges": int(mask.sum()), "freq>=0.95": int((edge_freq >= 0.95).sum()),
+            "freq>=0.80": int((edge_freq >= 0.80).sum()),
+            "min_edge_freq": float(edge_freq.min()) if edge_freq.size else float("nan"),
+            "same_graph": float(same)}
+
+
+def edge_frequency_table(graph: PerformanceGraph, boot: np.ndarray) -> pd.DataFrame:
+    """One row per edge of ``graph``: its weight (net mean difference), how often the bootstrap
+    finds it and how often it finds the reverse edge."""
+    freq = boot.mean(axis=0)
+    rows = [{"edge": f"{graph.specs[i]} -> {graph.specs[j]}", "weight": graph.adjacency[i, j],
+             "freq": freq[i, j], "reverse_freq": freq[j, i]}
+            for i, j in zip(*np.nonzero(graph.adjacency > 0))]
+    return pd.DataFrame(rows, columns=["edge", "weight", "freq", "reverse_freq"]).sort_values("freq")
+
+
+def frequency_digraph(graph: PerformanceGraph, boot: np.ndarray) -> nx.DiGraph:
+    """``graph`` as a DiGraph whose edge weights are bootstrap frequencies (for `draw_dag`)."""
+    freq = boot.mean(axis=0)
+    out = nx.DiGraph()
+    out.add_nodes_from(graph.specs)
+    out.add_weighted_edges_from((graph.specs[i], graph.specs[j], float(freq[i, j]))
+                                for i, j in zip(*np.nonzero(graph.adjacency > 0)))
+    return out
+
+
+def eps_sensitivity(Z, eps_grid: Iterable[float]) -> np.ndarray:
+    """Number of edges of `learn_graph(Z, eps)` for each eps of the grid."""
+    return np.array([len(learn_graph(Z, e).edges()) for e in eps_grid], dtype=int)
+
+
+def vote_graph(graphs: Iterable[PerformanceGraph]) -> PerformanceGraph:
+    """Alg. 2 (eps = 0) over other graphs' edges, each graph voting like one local graph with unit
+    edge weights: an edge i -> j is kept when more graphs have i -> j than j -> i."""
+    graphs = list(graphs)
+    specs = graphs[0].specs
+    if any(g.specs != specs for g in graphs):
+        raise ValueError("vote_graph needs graphs over the same specs in the same order")
+    votes = np.mean([(g.adjacency > 0).astype(float) for g in graphs], axis=0)
+    return PerformanceGraph(specs, 0.0, votes, reduce_graph(votes, 0.0))
+
+
+def extremes(graph) -> tuple[list[str], list[str]]:
+    """(roots, sinks): the specs no other spec beats and the specs that beat no other spec."""
+    g = graph.to_networkx() if isinstance(graph, PerformanceGraph) else graph
+    return ([v for v in g.nodes if g.in_degree(v) == 0], [v for v in g.nodes if g.out_degree(v) == 0])
+
+
+def hasse_diagram(graph, keep: Iterable[tuple[str, str]] = ()):
+    """The transitive reduction of a DAG, for drawing (plus any ``keep`` edges of the graph).
+
+    A PerformanceGraph stays one (same specs, eps, mean graph; eq. 2 weights are unchanged since
+    ancestors are); a DiGraph stays a DiGraph with its edge attributes.
+    """
+    g = graph.to_networkx() if isinstance(graph, PerformanceGraph) else graph
+    keep = {tuple(e) for e in keep if g.has_edge(*e)}
+    edges = set(nx.transitive_reduction(g).edges()) | keep
+    if not isinstance(graph, PerformanceGraph):
+        out = nx.DiGraph()
+        out.add_nodes_from(g.nodes(data=True))
+        out.add_edges_from((u, v, g.edges[u, v]) for u, v in edges)
+        return out
+    index = {s: k for k, s in enumerate(graph.specs)}
+    adjacency = np.zeros_like(graph.adjacency)
+    for u, v in edges:
+        adjacency[index[u], index[v]] = graph.adjacency[index[u], index[v]]
+    return PerformanceGraph(graph.specs, graph.eps, graph.mean_graph, adjacency)
+
+
+def edges_present(boot: np.ndarray, specs, edges: Iterable[tuple[str, str]]) -> np.ndarray:
+    """How many of ``edges`` (by spec name) each bootstrap resample of `bootstrap_edges` has, (n_boot,)."""
+    index = {s: k for k, s in enumerate(specs)}
+    pairs = np.array([[index[u], index[v]] for u, v in edges], dtype=int).reshape(-1, 2)
+    return boot[:, pairs[:, 0], pairs[:, 1]].sum(axis=1)

@@ -1,0 +1,1 @@
+"""MiR100-like navigation in PyBullet (paper: "Industrial Mobile Robot Navigation"): env, demos, experiment."""

@@ -1,0 +1,230 @@
+"""MiR100 navigation experiment (Sec. 4.2, App. "MiR100 Navigation Experiment"): specs, rewards, agents.
+
+Specs (rtamt, standard robustness at t = 0, dt = 0.1 s) over signals computed from the 20-D state
+``[p, theta, v, w, lidar_1..16]`` of a demonstration and its time stamps ``t`` (s):
+
+- phi_g ``eventually(p <= 0.2)``: reach the goal (delta = the env's goal tolerance).
+- phi_v ``always(v >= -1.0 and v <= 1.0)`` and phi_w ``always(w >= -1.5 and w <= 1.5)``: the
+  MiR100's speed limits (m/s, rad/s; "the limits conform to the robot's capabilities").
+- phi_s ``always(lidar_min > 0.15)``: lidar_min = min of the 16 ranges; 0.15 m is robo-gym's
+  collision range (the paper writes x_t^i > 0, i.e. no contact; 0.15 m is what ends an episode).
+- phi_t ``eventually(p <= 0.2 and t >= T_min and t <= T_max)``: "reach the goal in a reasonable
+  time". The paper's ``F(T_min <= t <= T_max)`` over a plain time signal would be met by any episode
+  lasting past T_min, including a time-out, so we read it as "at the goal at some t in
+  [T_min, T_max]". T_min, T_max = mean -+ 2 std (s, T_min >= 0) of the good demonstrations' durations
+  (the paper: "obtained from the average lengths of good demonstrations").
+
+Normalisation (`SCALES`): ``tanh(rho / scale)`` with the scale of each spec's own threshold or margin,
+fixed before looking at the data: 0.2 m for phi_g and phi_t (the goal tolerance), 0.5 m/s for phi_v
+and 0.7 rad/s for phi_w (the action scales: a demo that never exceeds the commanded maximum keeps
+0.5 m/s, 0.8 rad/s of margin), 0.15 m for phi_s (the collision range).
+
+Rewards: LfD-STL as reconstructed in `rewards` (docs/design.md, section 6) with the eq. 2 weights of the learned
+DAG, an MLP of 2 x 512 on the 20-D state scaled by the env's observation bounds.
+
+Agents: PPO (sb3 defaults, 4 envs) and TD3 standing in for D4PG (sb3 has no D4PG) with the paper's
+table where TD3 has the knob: actor/critic 256-256, lr 5e-4, batch 256, gamma 0.99, Gaussian
+exploration noise 0.3, n-step 5 returns (sb3's ``n_steps``); 5 envs play D4PG's 5 actors and one
+gradient step per vec-env step (5 transitions) its single learner. On the PeGLearn reward the env's
+reward is replaced by the learned reward of the state reached, terminal states absorbing
+(`peg_utils.rl.sb3.LearnedRewardVecEnv`, ``absorbing_gamma`` = gamma); the expert agents see the env's reward.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from . import env as mir_nav
+from .env import DT, MirNavEnv
+from peg_utils.peglearn import learn_graph
+from peg_utils.rewards import demo_scores, infer_rewards
+from peg_utils.stl import Spec, normalize, score_matrix
+
+SPEC_NAMES = ("phi_g", "phi_v", "phi_w", "phi_s", "phi_t")
+SCALES = {"phi_g": 0.2, "phi_v": 0.5, "phi_w": 0.7, "phi_s": 0.15, "phi_t": 0.2}
+#: Alg. 1/2 threshold on the tanh-normalised scores (as for the 2-D car; the paper gives none).
+EPS = 0.1
+GAMMA = 0.99
+PPO_ENVS, TD3_ENVS = 4, 5
+TD3_KWARGS = {"learning_rate": 5e-4, "batch_size": 256, "gamma": GAMMA, "n_steps": 5,
+              "policy_kwargs": {"net_arch": [256, 256]}}
+ACTION_NOISE = 0.3
+#: Per-budget sizes: env steps per agent, reward-MLP epoch cap, test episodes, benchmark steps.
+BUDGETS = {"fast": {"ppo_steps": 4_096, "td3_steps": 1_000, "max_epochs": 2, "episodes": 10,
+                    "bench_steps": 3_000},
+           "full": {"ppo_steps": 800_000, "td3_steps": 300_000, "max_epochs": 15, "episodes": 100,
+                    "bench_steps": 20_000}}
+#: Test layouts: seeds TEST_SEED .. TEST_SEED + 99 (the demos used 10_000 + k, training envs 0 + k).
+TEST_SEED = 50_000
+
+
+def time_limits(durations) -> tuple[float, float]:
+    """(T_min, T_max) in s: mean -+ 2 std of the good demonstrations' durations, rounded to dt."""
+    d = np.asarray(durations, dtype=float)
+    if d.ndim != 1 or d.size < 2 or not np.isfinite(d).all():
+        raise ValueError(f"need >= 2 finite durations of good demonstrations, got {durations!r}")
+    mean, std = d.mean(), d.std(ddof=1)
+    return round(max(0.0, mean - 2 * std), 1), round(mean + 2 * std, 1)
+
+
+def make_specs(t_min: float, t_max: float) -> list[Spec]:
+    """The five specs of the module docstring, phi_t with the limits (s)."""
+    if not 0 <= t_min < t_max:
+        raise ValueError(f"need 0 <= t_min < t_max, got {t_min}, {t_max}")
+    d, (vmax, wmax), safe = mir_nav.GOAL_DISTANCE, mir_nav.MAX_VEL, mir_nav.COLLISION_RANGE
+    return [
+        Spec("phi_g", f"eventually(p <= {d})", ("p",), "eventually reach the goal"),
+        Spec("phi_v", f"always(v >= {-vmax} and v <= {vmax})", ("v",), "linear velocity limits"),
+        Spec("phi_w", f"always(w >= {-wmax} and w <= {wmax})", ("w",), "angular velocity limits"),
+        Spec("phi_s", f"always(lidar_min > {safe})", ("lidar_min",), "always avoid obstacles"),
+        Spec("phi_t", f"eventually(p <= {d} and t >= {t_min} and t <= {t_max})", ("p", "t"),
+             "reach the goal in a reasonable time"),
+    ]
+
+
+def trace(states) -> dict:
+    """Signals p, v, w, lidar_min (m) and t (s) of one demonstration's (L, 20) states."""
+    s = np.asarray(states, dtype=float)
+    if s.ndim != 2 or s.shape[1] != 20:
+        raise ValueError(f"states must be (L, 20), got {s.shape}")
+    return {"p": s[:, 0], "v": s[:, 2], "w": s[:, 3], "lidar_min": s[:, 4:].min(axis=1),
+            "t": np.round(np.arange(len(s)) * DT, 10)}
+
+
+def demo_durations(demos) -> np.ndarray:
+    """Durations (s) of the successful demonstrations (L - 1 steps of dt each)."""
+    return np.array([(len(d["states"]) - 1) * DT for d in demos if d["outcome"] == "success"])
+
+
+def score_demos(demos, specs, names=None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Raw robustness Z (m, 5) of every demo and its tanh normalisation with `SCALES`."""
+    raw = score_matrix(specs, [trace(d["states"]) for d in demos], dt=DT, names=names)
+    return raw, normalize(raw, "tanh", scale=SCALES)
+
+
+def state_bounds() -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of `MirNavEnv`'s observation space: the reward MLP's input scaling."""
+    env = MirNavEnv()
+    try:
+        return env.observation_space.low.copy(), env.observation_space.high.copy()
+    finally:
+        env.close()
+
+
+def peglearn_reward(demos, Z, eps: float = EPS, seed: int = 0, **fit_kwargs) -> dict:
+    """Learned DAG, demo scores r and the reward MLP (2 x 512) over the 20-D state.
+
+    Returns ``{"graph", "r", "model", "seconds"}`` (seconds = reward inference: DAG, scores, MLP).
+    """
+    import time
+
+    start = time.perf_counter()
+    graph = learn_graph(Z, eps=eps)
+    r = demo_scores(Z, graph.weights)
+    model = infer_rewards([d["states"] for d in demos], r, *state_bounds(), hidden=(512, 512), seed=seed,
+                          **fit_kwargs)
+    return {"graph": graph, "r": r, "model": model, "seconds": time.perf_counter() - start}
+
+
+def make_venv(algo: str, reward_fn=None, seed: int = 0):
+    """Training envs: the expert reward (``reward_fn=None``) or the learned one, terminal states absorbing."""
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from peg_utils.rl.sb3 import LearnedRewardVecEnv
+
+    n_envs = {"PPO": PPO_ENVS, "TD3": TD3_ENVS}[algo]
+    venv = make_vec_env(MirNavEnv, n_envs=n_envs, seed=seed)
+    return venv if reward_fn is None else LearnedRewardVecEnv(venv, reward_fn, absorbing_gamma=GAMMA)
+
+
+def train_agent(algo: str, reward_fn, timesteps: int, seed: int = 0, desc: str | None = None):
+    """Train PPO (sb3 defaults) or TD3 (module doc) on the expert (None) or a learned reward."""
+    from peg_utils.rl.sb3 import train
+
+    if algo not in ("PPO", "TD3"):
+        raise ValueError(f"algo must be 'PPO' or 'TD3', got {algo!r}")
+    venv = make_venv(algo, reward_fn, seed)
+    kwargs = {}
+    if algo == "TD3":
+        from stable_baselines3.common.noise import NormalActionNoise
+
+        kwargs = {**TD3_KWARGS, "buffer_size": min(1_000_000, int(timesteps)),
+                  "action_noise": NormalActionNoise(np.zeros(2), ACTION_NOISE * np.ones(2))}
+    return train(algo, venv, timesteps, seed=seed, desc=desc or f"{algo}", **kwargs)
+
+
+def evaluate(policy, n_episodes: int = 100, seed: int = TEST_SEED):
+    """Success rate (goal reached) over seeded test layouts, deterministic actions, Wilson 95% CI."""
+    from peg_utils.rl.sb3 import evaluate_success
+
+    return evaluate_success(policy, MirNavEnv, n_episodes=n_episodes, seed=seed, success_key="success")
+
+
+def map_layout(seed: int = TEST_SEED) -> dict:
+    """The reward maps' fixed layout: goal and cubes of test layout ``seed``."""
+    env = MirNavEnv()
+    try:
+        _, info = env.reset(seed=seed)
+    finally:
+        env.close()
+    return {"goal": info["goal"], "obstacles": info["obstacles"]}
+
+
+def map_states(layout: dict, yaw: float = np.pi / 2, nx: int = 58, ny: int = 78):
+    """States (ny, nx, 20) with the robot at rest with heading ``yaw`` at each (x, y) of a grid over
+    the room, lidar cast by the env; ``free`` (ny, nx) is False where the pose is in collision."""
+    hx, hy = mir_nav.INNER_HALF
+    xs = np.linspace(-hx + 0.05, hx - 0.05, nx)
+    ys = np.linspace(-hy + 0.05, hy - 0.05, ny)
+    states = np.empty((ny, nx, 20), dtype=np.float32)
+    free = np.empty((ny, nx), dtype=bool)
+    env = MirNavEnv()
+    try:
+        for i, y in enumerate(ys):
+            for j, x in enumerate(xs):
+                states[i, j], _ = env.reset(options={"start_pose": (x, y, yaw), **layout})
+                free[i, j] = not env.collided()
+    finally:
+        env.close()
+    return states, free, (xs[0], xs[-1], ys[0], ys[-1])
+
+
+def reward_maps(model, layout: dict, yaw: float = np.pi / 2, nx: int = 58, ny: int = 78) -> dict:
+    """Learned reward and the expert's progress potential -50 p over the (x, y) grid (NaN in collision).
+
+    The expert reward is 50 (p_prev - p) per step minus the power cost, so its return over a path is
+    the drop of the potential -50 p along it (plus -200 / +100 at a collision / the goal): the map of
+    -50 p is what the expert reward ranks states by.
+    """
+    states, free, extent = map_states(layout, yaw, nx, ny)
+    learned = model(states.reshape(-1, 20)).reshape(free.shape)
+    expert = -mir_nav.PROGRESS_GAIN * states[..., 0].astype(float)
+    return {"learned": np.where(free, learned, np.nan), "expert": np.where(free, expert, np.nan),
+            "extent": extent, "free": free}
+
+
+def cube_corners(x: float, y: float, yaw: float) -> np.ndarray:
+    """(4, 2) footprint corners of a cube centred at (x, y) turned by yaw."""
+    h = mir_nav.CUBE_SIZE / 2
+    c, s = np.cos(yaw), np.sin(yaw)
+    local = np.array([(h, h), (-h, h), (-h, -h), (h, -h)])
+    return np.array([x, y]) + local @ np.array([[c, s], [-s, c]])
+
+
+def draw_layout(ax, goal, obstacles, title=None):
+    """The room's interior, the three cubes (red) and the goal (green disc of radius 0.2 m)."""
+    from matplotlib.patches import Circle, Polygon, Rectangle
+
+    hx, hy = mir_nav.INNER_HALF
+    ax.add_patch(Rectangle((-hx, -hy), 2 * hx, 2 * hy, fill=False, ec="k", lw=1.5))
+    for x, y, yaw in np.asarray(obstacles):
+        ax.add_patch(Polygon(cube_corners(x, y, yaw), closed=True, fc="tab:red", ec="darkred", alpha=0.8))
+    ax.add_patch(Circle(tuple(goal), mir_nav.GOAL_DISTANCE, fc="tab:green", ec="darkgreen", zorder=5))
+    ax.set_xlim(-hx - 0.1, hx + 0.1)
+    ax.set_ylim(-hy - 0.1, hy + 0.1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    if title:
+        ax.set_title(title)

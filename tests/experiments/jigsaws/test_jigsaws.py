@@ -1,0 +1,365 @@
+"""JIGSAWS ratings: the loader (release format, malformed files), the synthetic sample, the data-source
+choice, the analysis helpers, the paper transcription in notebook 05 and - when the licensed files are at
+``../shared/jigsaws`` - the real data (skipped cleanly otherwise)."""
+
+import ast
+import json
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from peg_utils.experiments.jigsaws import data as J
+from peg_utils.experiments.jigsaws import analysis as A
+from peg_utils.peglearn import dag_weights, learn_graph
+
+ROOT = Path(__file__).resolve().parents[3]
+REAL_DIR = ROOT.parent / "shared" / "jigsaws"
+NOTEBOOK = ROOT / "notebooks" / "05_jigsaws.ipynb"
+SYNTHETIC_TRIALS = {"Knot_Tying": 38, "Needle_Passing": 36, "Suturing": 38}
+real = pytest.mark.skipif(not all((REAL_DIR / f"meta_file_{t}.txt").is_file() for t in J.TASKS),
+                          reason=f"licensed JIGSAWS meta files not found in {REAL_DIR}")
+
+# Invented rows (not JIGSAWS data) in the release layout: name, '', skill, GRS, '', six elements.
+GOOD = ["Knot_Tying_B001\t\tN\t15\t\t2\t3\t2\t3\t2\t3",
+        "Knot_Tying_C001\t\tI\t20\t\t3\t3\t3\t4\t3\t4",
+        "Knot_Tying_D001\t\tE\t24\t\t4\t4\t3\t4\t4\t5"]
+
+
+def write(tmp_path, lines, name="meta_file_Knot_Tying.txt", newline="\r\n", trailing="\r\n"):
+    path = tmp_path / name
+    path.write_bytes((newline.join(lines) + newline + trailing).encode())
+    return path
+
+
+# --- loader ---
+
+def test_load_meta_file_columns_and_values(tmp_path):
+    df = J.load_meta_file(write(tmp_path, GOOD))
+    assert tuple(df.columns) == J.COLUMNS
+    assert df["trial"].tolist() == ["Knot_Tying_B001", "Knot_Tying_C001", "Knot_Tying_D001"]
+    second = df.loc[1, ["task", "surgeon", "trial_no", "skill", "grs_total"]].tolist()
+    assert second == ["Knot_Tying", "C", 1, "I", 20]
+    assert df.loc[2, list(J.CRITERIA)].tolist() == [4, 4, 3, 4, 4, 5]
+    assert (df[list(J.CRITERIA)].sum(axis=1) == df["grs_total"]).all()
+    assert df.attrs["synthetic"] is False
+
+
+@pytest.mark.parametrize("newline,trailing,sep", [("\r\n", "\r\n", None), ("\n", "\n", None),
+                                                  ("\n", "", None), ("\r\n", "\r\n\r\n", " "),
+                                                  ("\n", "", "   ")])
+def test_line_endings_separators_and_blank_lines(tmp_path, newline, trailing, sep):
+    lines = GOOD if sep is None else [" ".join(line.split()).replace(" ", sep) for line in GOOD]
+    got = J.load_meta_file(write(tmp_path, [lines[0], "", *lines[1:]], newline=newline, trailing=trailing))
+    pd.testing.assert_frame_equal(got, J.load_meta_file(write(tmp_path, GOOD, name="ref.txt")))
+
+
+@pytest.mark.parametrize("bad_line,reason", [
+    ("Knot_Tying_C001\t\tI\t17\t\t3\t3\t3\t4\t4", "wrong field count"),
+    ("Knot_Tying_C001\t\tI\t20\t\t3\t3\t3\t4\t3\t4\t1", "wrong field count"),
+    ("Knot_Tying_C001\t\tI\t20\t\t3\t3\t3.0\t4\t3\t4", "TM '3.0' is not an integer"),
+    ("Knot_Tying_C001\t\tI\ttwenty\t\t3\t3\t3\t4\t3\t4", "GRS total 'twenty' is not an integer"),
+    ("Knot_Tying_C001\t\tI\t22\t\t3\t3\t3\t4\t3\t6", "Q = 6 is outside the Likert range 1-5"),
+    ("Knot_Tying_C001\t\tI\t16\t\t0\t3\t3\t4\t3\t3", "TR = 0 is outside the Likert range"),
+    ("Knot_Tying_C001\t\tX\t20\t\t3\t3\t3\t4\t3\t4", "unknown skill letter 'X'"),
+    ("Knot_Tying_B001\t\tN\t20\t\t3\t3\t3\t4\t3\t4",
+     "duplicated trial 'Knot_Tying_B001' \\(first on line 1\\)"),
+    ("Knot_Tying_C001\t\tI\t21\t\t3\t3\t3\t4\t3\t4", "GRS total 21 != 20"),
+    ("KnotTying-C001\t\tI\t20\t\t3\t3\t3\t4\t3\t4", "trial name 'KnotTying-C001'"),
+])
+def test_malformed_line_names_file_and_line(tmp_path, bad_line, reason):
+    path = write(tmp_path, [GOOD[0], bad_line, GOOD[2]])
+    with pytest.raises(ValueError, match=f"meta_file_Knot_Tying.txt: line 2: {reason}"):
+        J.load_meta_file(path)
+
+
+@pytest.mark.parametrize("content", [b"", b"\r\n\r\n", b"# only a comment\r\n"])
+def test_file_without_rows_is_an_error(tmp_path, content):
+    path = tmp_path / "meta_file_Suturing.txt"
+    path.write_bytes(content)
+    with pytest.raises(ValueError, match="meta_file_Suturing.txt: no data rows"):
+        J.load_meta_file(path)
+
+
+def test_non_utf8_file_is_an_error(tmp_path):
+    path = tmp_path / "meta_file_Suturing.txt"
+    path.write_bytes(b"\xff\xfe\x00binary")
+    with pytest.raises(ValueError, match="not a UTF-8 text file"):
+        J.load_meta_file(path)
+
+
+likert_tables = st.lists(
+    st.tuples(st.sampled_from("BCDEFGHI"), st.integers(1, 5), st.sampled_from("EIN"),
+              st.lists(st.integers(1, 5), min_size=6, max_size=6)),
+    min_size=1, max_size=20, unique_by=lambda r: (r[0], r[1]))
+
+
+@settings(max_examples=40, deadline=None)
+@given(likert_tables, st.sampled_from(J.TASKS))
+def test_format_then_load_round_trips(rows, task):
+    df = pd.DataFrame([{"trial": f"{task}_{s}{k:03d}", "skill": lvl, "grs_total": sum(sc),
+                        **dict(zip(J.CRITERIA, sc))} for s, k, lvl, sc in rows])
+    text = J.format_meta_file(df, header="SYNTHETIC test")
+    assert text.endswith("\r\n\r\n") and all(line.count("\t") == 10 for line in text.split("\r\n")[1:-2])
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "meta.txt"
+        path.write_bytes(text.encode())
+        got = J.load_meta_file(path)
+    assert got.attrs["synthetic"] is True
+    assert got["trial"].tolist() == df["trial"].tolist()
+    assert got[["skill", "grs_total", *J.CRITERIA]].to_dict("records") == \
+        df[["skill", "grs_total", *J.CRITERIA]].to_dict("records")
+
+
+def test_write_meta_file_refuses_to_overwrite(tmp_path):
+    df = J.load_meta_file(write(tmp_path, GOOD))
+    path = J.write_meta_file(df, tmp_path / "out" / "meta_file_Knot_Tying.txt")
+    with pytest.raises(ValueError, match="exists; pass overwrite=True"):
+        J.write_meta_file(df, path)
+    J.write_meta_file(df, path, overwrite=True)
+    pd.testing.assert_frame_equal(J.load_meta_file(path), df)
+
+
+# --- release layout and data source ---
+
+def make_release(root, nested=True, tasks=J.TASKS, synthetic=False):
+    for task in tasks:
+        lines = [line.replace("Knot_Tying", task) for line in GOOD]
+        folder = root / task if nested else root
+        folder.mkdir(parents=True, exist_ok=True)
+        write(folder, lines, name=f"{J.SYNTHETIC_PREFIX if synthetic else ''}meta_file_{task}.txt")
+    return root
+
+
+@pytest.mark.parametrize("nested", [True, False])
+def test_find_meta_files_and_load_task_in_both_layouts(tmp_path, nested):
+    make_release(tmp_path, nested)
+    files = J.find_meta_files(tmp_path)
+    assert set(files) == set(J.TASKS)
+    assert J.find_meta_files(tmp_path, synthetic=True) == {}
+    df = J.load_task(tmp_path, "Needle_Passing")
+    assert (df["task"] == "Needle_Passing").all() and len(df) == 3
+
+
+def test_load_task_errors(tmp_path):
+    with pytest.raises(ValueError, match="unknown task 'Knot_tying'"):
+        J.load_task(tmp_path, "Knot_tying")
+    with pytest.raises(ValueError, match="no ratings file for Suturing: tried"):
+        J.load_task(tmp_path, "Suturing")
+    write(tmp_path, GOOD, name="meta_file_Suturing.txt")  # Knot_Tying rows in the Suturing file
+    with pytest.raises(ValueError, match="trials of another task in the Suturing file"):
+        J.load_task(tmp_path, "Suturing")
+
+
+def test_data_source_order(tmp_path):
+    env_dir, repo = make_release(tmp_path / "env"), tmp_path / "repo"
+    make_release(repo, nested=False, synthetic=True)
+    src = J.data_source({"JIGSAWS_DIR": str(env_dir)}, repo_dir=repo)
+    assert (src.kind, src.root, src.synthetic) == ("JIGSAWS_DIR", env_dir, False)
+    src = J.data_source({}, repo_dir=repo)
+    assert src.synthetic and "SYNTHETIC SAMPLE - NOT THE REAL JIGSAWS" in src.banner()
+    assert len(src.load("Suturing")) == 3
+    make_release(repo, nested=True)
+    src = J.data_source({}, repo_dir=repo)
+    assert src.kind == "repository" and "REAL JIGSAWS" in src.banner()
+
+
+def test_data_source_errors(tmp_path):
+    make_release(tmp_path / "partial", tasks=["Suturing"])
+    missing = r"lacks meta_file_<Task>.txt for \['Knot_Tying', 'Needle_Passing'\]"
+    with pytest.raises(ValueError, match=missing):
+        J.data_source({"JIGSAWS_DIR": str(tmp_path / "partial")}, repo_dir=tmp_path)
+    with pytest.raises(ValueError, match="holds real meta files for \\['Suturing'\\] only"):
+        J.data_source({}, repo_dir=tmp_path / "partial")
+    with pytest.raises(ValueError, match="no JIGSAWS ratings: set JIGSAWS_DIR"):
+        J.data_source({}, repo_dir=tmp_path / "nothing")
+
+
+# --- the committed synthetic sample ---
+
+@pytest.mark.parametrize("task", J.TASKS)
+def test_synthetic_sample(task):
+    path = J.REPO_DATA / f"SYNTHETIC_meta_file_{task}.txt"
+    raw = path.read_bytes()
+    assert raw.startswith(b"# SYNTHETIC sample") and raw.endswith(b"\r\n\r\n")
+    assert all(line.count(b"\t") == 10 for line in raw.split(b"\r\n")[1:-2])
+    df = J.load_task(J.REPO_DATA, task, synthetic=True)
+    assert df.attrs["synthetic"] is True and len(df) == SYNTHETIC_TRIALS[task]
+    assert set(df["skill"]) == set(J.SKILLS)
+
+
+def test_synthetic_sample_regenerates_identically_and_refuses_overwrite(tmp_path):
+    script = J.REPO_DATA / "make_synthetic.py"
+    run = [sys.executable, str(script), "--out", str(tmp_path)]
+    subprocess.run(run, check=True, capture_output=True)
+    for task in J.TASKS:
+        name = f"SYNTHETIC_meta_file_{task}.txt"
+        assert (tmp_path / name).read_bytes() == (J.REPO_DATA / name).read_bytes()
+    again = subprocess.run(run, capture_output=True, text=True)
+    assert again.returncode != 0 and "--force" in again.stderr
+    subprocess.run([*run, "--force"], check=True, capture_output=True)
+
+
+# --- analysis helpers ---
+
+def likert(m, seed):
+    return pd.DataFrame(np.random.default_rng(seed).integers(1, 6, size=(m, 6)), columns=list(J.CRITERIA))
+
+
+def test_level_groups_mean_table_and_graphs():
+    df = J.load_task(J.REPO_DATA, "Suturing", synthetic=True)
+    means = A.mean_table(df)
+    assert list(means.index) == list(A.GROUPS) and means.loc["all", "n"] == len(df)
+    for level in J.SKILLS:
+        rows = df[df["skill"] == level]
+        np.testing.assert_allclose(means.loc[level, list(J.CRITERIA)], rows[list(J.CRITERIA)].mean())
+    graphs = A.level_graphs(df)
+    expert = learn_graph(df[df["skill"] == "E"][list(J.CRITERIA)])
+    np.testing.assert_allclose(graphs["E"].adjacency, expert.adjacency)
+    with pytest.raises(ValueError, match="no trials of skill level 'I'"):
+        A.level_groups(df[df["skill"] != "I"])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 40), st.integers(0, 10_000))
+def test_eps_at_most_one_vote_equals_eps_zero_and_graphs_shrink_with_eps(m, seed):
+    """The notebook's eps argument: integer ratings give the graph of the mean order at any eps <= 1/m,
+    and on eps in [0, 1] the edge sets are nested."""
+    Z = likert(m, seed)
+    g0 = learn_graph(Z, 0.0)
+    means = Z.mean().to_numpy()
+    np.testing.assert_allclose(g0.adjacency, np.maximum(means[:, None] - means[None, :], 0.0), atol=1e-12)
+    assert A.edge_set(learn_graph(Z, 1.0 / m)) == A.edge_set(g0)
+    previous = A.edge_set(g0)
+    for eps in np.linspace(0.0, 1.0, 11):
+        edges = A.edge_set(learn_graph(Z, eps))
+        assert edges <= previous
+        previous = edges
+    counts = A.eps_sensitivity(Z, [0.0, 0.5, 1.0])
+    assert counts.tolist() == [len(learn_graph(Z, e).edges()) for e in (0.0, 0.5, 1.0)]
+
+
+def test_compare_edges_counts():
+    ref = [("Q", "TR"), ("TR", "TM"), ("SNH", "TM"), ("Q", "FO")]
+    got = [("Q", "TR"), ("TM", "TR"), ("P", "TM")]
+    d = A.compare_edges(got, ref)
+    assert (d["matched"], d["reversed"], d["missing"], d["extra"]) == (1, 1, 2, 1)
+    assert d["reversed_list"] == [("TR", "TM")] and d["extra_list"] == [("P", "TM")]
+    assert d["matched"] + d["reversed"] + d["missing"] == d["reference_edges"]
+    assert d["matched"] + d["reversed"] + d["extra"] == d["learned_edges"]
+    t = A.comparison_table({"x": got, "y": ref}, {"x": ref, "y": ref})
+    assert t.loc["total", "matched"] == 1 + 4 and t.loc["y", "missing"] == 0
+
+
+@pytest.mark.parametrize("eps", [0.0, 0.1, 0.5, 1.5])
+def test_bootstrap_equals_learn_graph_on_each_resample(eps):
+    Z = likert(12, 3)
+    boot = A.bootstrap_edges(Z, eps, n_boot=25, seed=7)
+    picks = np.random.default_rng(7).integers(0, 12, size=(25, 12))
+    for b in range(25):
+        np.testing.assert_array_equal(boot[b], learn_graph(Z.iloc[picks[b]], eps).adjacency > 0)
+    np.testing.assert_array_equal(boot, A.bootstrap_edges(Z, eps, n_boot=25, seed=7))
+
+
+def test_cluster_bootstrap_resamples_whole_surgeons():
+    Z = likert(9, 4)
+    surgeons = np.array(list("BBBCCDDDD"))
+    boot = A.bootstrap_edges(Z, 0.0, n_boot=20, seed=1, clusters=surgeons)
+    picks = np.random.default_rng(1).integers(0, 3, size=(20, 3))
+    labels = np.unique(surgeons)
+    for b in range(20):
+        rows = np.concatenate([np.flatnonzero(surgeons == labels[k]) for k in picks[b]])
+        np.testing.assert_array_equal(boot[b], learn_graph(Z.iloc[rows], 0.0).adjacency > 0)
+    with pytest.raises(ValueError, match="one label per row"):
+        A.bootstrap_edges(Z, clusters=surgeons[:5])
+    with pytest.raises(ValueError, match="n_boot must be a positive integer"):
+        A.bootstrap_edges(Z, n_boot=0)
+
+
+def test_bootstrap_summaries():
+    Z = likert(15, 5)
+    g = learn_graph(Z)
+    boot = A.bootstrap_edges(Z, n_boot=200, seed=2)
+    s = A.bootstrap_summary(boot, g)
+    freq = boot.mean(axis=0)[g.adjacency > 0]
+    assert s["edges"] == len(g.edges()) and s["freq>=0.95"] == (freq >= 0.95).sum()
+    assert s["min_edge_freq"] == pytest.approx(freq.min())
+    assert 0.0 <= s["same_graph"] <= s["min_edge_freq"]
+    table = A.edge_frequency_table(g, boot)
+    assert len(table) == len(g.edges()) and table["freq"].is_monotonic_increasing
+    present = A.edges_present(boot, g.specs, A.edge_set(g))
+    assert present.tolist() == (boot & (g.adjacency > 0)).sum(axis=(1, 2)).tolist()
+    fd = A.frequency_digraph(g, boot)
+    assert set(fd.edges()) == A.edge_set(g)
+
+
+def test_vote_graph_hasse_and_extremes():
+    specs = list(J.CRITERIA)
+    graphs = [learn_graph(pd.DataFrame([row], columns=specs)) for row in
+              ([5, 4, 3, 2, 1, 1], [4, 5, 3, 2, 1, 1], [5, 4, 2, 3, 1, 1])]
+    vote = A.vote_graph(graphs)
+    assert ("TR", "SNH") in A.edge_set(vote) and ("TM", "FO") in A.edge_set(vote)
+    assert ("P", "Q") not in A.edge_set(vote) and ("Q", "P") not in A.edge_set(vote)
+    g = learn_graph(likert(10, 8))
+    h = A.hasse_diagram(g)
+    np.testing.assert_array_equal(h.weights, g.weights)
+    closure = nx.transitive_closure_dag
+    assert set(closure(h.to_networkx()).edges()) == set(closure(g.to_networkx()).edges())
+    roots, sinks = A.extremes(learn_graph(pd.DataFrame([[5, 4, 3, 2, 1, 1]], columns=specs)))
+    assert roots == ["TR"] and sinks == ["P", "Q"]
+    with pytest.raises(ValueError, match="same specs"):
+        A.vote_graph([graphs[0], learn_graph([[1, 2, 3, 4, 5, 6]])])
+
+
+# --- the paper's figure as transcribed in notebook 05 ---
+
+def paper_edges():
+    """PAPER_KNOT_EDGES as written in the notebook (the single transcription of the paper's figure)."""
+    for cell in json.loads(NOTEBOOK.read_text())["cells"]:
+        source = "".join(cell["source"])
+        if cell["cell_type"] == "code" and "PAPER_KNOT_EDGES = {" in source:
+            for node in ast.parse(source).body:
+                if isinstance(node, ast.Assign) and node.targets[0].id == "PAPER_KNOT_EDGES":
+                    return ast.literal_eval(node.value)
+    raise AssertionError(f"no PAPER_KNOT_EDGES cell in {NOTEBOOK}")
+
+
+def test_paper_transcription_has_58_edges_in_four_dags():
+    edges = paper_edges()
+    assert {g: len(set(e)) for g, e in edges.items()} == {"E": 15, "I": 15, "N": 14, "all": 14}
+    assert sum(len(e) for e in edges.values()) == 58
+    for e in edges.values():
+        assert len(set(e)) == len(e)
+        graph = nx.DiGraph(e)
+        assert set(graph.nodes) == set(J.CRITERIA) and nx.is_directed_acyclic_graph(graph)
+        assert dag_weights(nx.to_numpy_array(graph, nodelist=J.CRITERIA)).max() == 6
+
+
+# --- real data (licensed; never copied into the repository) ---
+
+@real
+def test_real_files_trial_counts():
+    counts = {t: len(J.load_task(REAL_DIR, t)) for t in J.TASKS}
+    assert counts == {"Knot_Tying": 36, "Needle_Passing": 28, "Suturing": 39}
+    src = J.data_source({"JIGSAWS_DIR": str(REAL_DIR)})
+    assert src.kind == "JIGSAWS_DIR" and not src.load("Suturing").attrs["synthetic"]
+    knot = src.load("Knot_Tying")
+    assert knot["skill"].value_counts().to_dict() == {"N": 16, "E": 10, "I": 10}
+
+
+@real
+def test_real_knot_tying_graphs_agree_with_the_paper():
+    """Issue 3: at the notebook's eps, >= 56 of the figure's 58 edges (we get 57: one reversed, one extra)."""
+    graphs = A.level_graphs(J.load_task(REAL_DIR, "Knot_Tying"), A.EPS)
+    table = A.comparison_table(graphs, paper_edges())
+    assert table.loc["total", "reference_edges"] == 58
+    assert table.loc["total", "matched"] >= 56
+    assert A.compare_edges(graphs["E"], paper_edges()["E"])["reversed_list"] == [("SNH", "TR")]
+    assert A.compare_edges(graphs["all"], paper_edges()["all"])["extra_list"] == [("TR", "P")]

@@ -1,0 +1,154 @@
+"""MiR100 experiment: specs on hand-built traces, the learned-reward VecEnv on MirNavEnv, demos schema."""
+
+import math
+
+import numpy as np
+import pytest
+
+from peg_utils.experiments.mir import demos as demos_mir
+from peg_utils.experiments.mir import experiment as me
+from peg_utils.experiments.mir.env import DT, MirNavEnv
+from peg_utils.rl.sb3 import LearnedRewardVecEnv
+
+
+def states(p, v=0.3, w=0.2, lidar=1.0):
+    """(L, 20) states with the given goal distances and constant (or per-step) v, w, lidar."""
+    p = np.asarray(p, dtype=float)
+    s = np.zeros((len(p), 20))
+    s[:, 0], s[:, 2], s[:, 3] = p, v, w
+    s[:, 4:] = np.broadcast_to(np.asarray(lidar, dtype=float).reshape(-1, 1), (len(p), 16))
+    return s
+
+
+SPECS = {s.name: s for s in me.make_specs(2.0, 4.0)}
+
+
+def rho(name, s):
+    return SPECS[name].robustness(me.trace(s), dt=DT)
+
+
+def test_goal_and_time_specs():
+    approach = states(np.linspace(3.0, 0.15, 31))  # at the goal at t = 3.0 s
+    assert rho("phi_g", approach) == pytest.approx(0.2 - 0.15)
+    assert rho("phi_t", approach) == pytest.approx(0.05)  # in [2, 4] s and 5 cm inside the tolerance
+    late = states(np.linspace(3.0, 0.15, 51))  # arrives at t = 5 s > T_max
+    assert rho("phi_g", late) == pytest.approx(0.05)
+    assert rho("phi_t", late) < 0
+    never = states(np.full(61, 1.2))  # a time-out 1 m short of the tolerance
+    assert rho("phi_g", never) == pytest.approx(-1.0)
+    assert rho("phi_t", never) == pytest.approx(-1.0)
+
+
+def test_speed_and_safety_specs():
+    s = states(np.full(5, 2.0), v=[0.1, 0.5, -0.4, 0.2, 0.0], w=[0.0, 0.7, -1.2, 0.3, 0.0],
+               lidar=[1.0, 0.8, 0.3, 0.12, 0.5])
+    assert rho("phi_v", s) == pytest.approx(1.0 - 0.5)
+    assert rho("phi_w", s) == pytest.approx(1.5 - 1.2)
+    assert rho("phi_s", s) == pytest.approx(0.12 - 0.15)  # min over all 16 rays and all steps
+    s[2, 7] = 0.05  # one ray of one step decides
+    assert rho("phi_s", s) == pytest.approx(0.05 - 0.15)
+
+
+def test_time_limits_and_bad_input():
+    t_min, t_max = me.time_limits([10.0, 12.0, 14.0])
+    assert (t_min, t_max) == (8.0, 16.0)
+    assert me.time_limits([1.0, 9.0])[0] == 0.0  # T_min floored at 0
+    with pytest.raises(ValueError, match="durations"):
+        me.time_limits([5.0])
+    with pytest.raises(ValueError, match="t_min"):
+        me.make_specs(5.0, 3.0)
+    with pytest.raises(ValueError, match=r"\(L, 20\)"):
+        me.trace(np.zeros((4, 19)))
+    with pytest.raises(ValueError, match="algo"):
+        me.train_agent("SAC", None, 10)
+
+
+def test_score_demos_normalises_with_the_spec_scales():
+    demos = [{"states": states(np.linspace(3.0, 0.15, 31)), "outcome": "success"},
+             {"states": states(np.full(61, 1.2), lidar=0.1), "outcome": "max_steps_exceeded"}]
+    raw, Z = me.score_demos(demos, list(SPECS.values()))
+    assert list(raw.columns) == list(me.SPEC_NAMES)
+    expected = np.tanh(raw.to_numpy() / np.array([me.SCALES[c] for c in raw.columns]))
+    np.testing.assert_allclose(Z.to_numpy(), expected)
+    assert (Z.loc[0] > 0).all() and Z.loc[1, "phi_s"] < 0
+    assert me.demo_durations(demos).tolist() == [pytest.approx(3.0)]
+
+
+def test_learned_reward_venv_batches_and_uses_terminal_observations():
+    from stable_baselines3.common.env_util import make_vec_env
+
+    calls = []
+
+    def reward_fn(X):
+        calls.append(np.array(X))
+        return X[:, 0].astype(float)  # the goal distance of the state reached
+
+    venv = LearnedRewardVecEnv(make_vec_env(lambda: MirNavEnv(max_steps=3), n_envs=2, seed=7), reward_fn,
+                               absorbing_gamma=0.99)
+    venv.reset()
+    for step in range(3):
+        obs, rewards, dones, infos = venv.step(np.zeros((2, 2), dtype=np.float32))
+        assert calls[-1].shape == (2, 20)  # one batched call per step
+        assert all("true_reward" in info for info in infos)
+    assert dones.all()  # truncated at step 3: not absorbing, rewarded for where the episode ended
+    ends = np.array([info["terminal_observation"][0] for info in infos])
+    np.testing.assert_allclose(rewards, ends, rtol=1e-6)
+    assert not np.allclose(ends, obs[:, 0])  # the auto-reset start is a new layout
+    assert len(calls) == 3
+    venv.close()
+
+
+def test_make_venv_wraps_the_learned_reward_only():
+    fn = lambda X: np.zeros(len(X))  # noqa: E731
+    venv = me.make_venv("TD3", fn)
+    assert isinstance(venv, LearnedRewardVecEnv) and venv.num_envs == me.TD3_ENVS
+    assert venv.absorbing_gamma == me.GAMMA
+    venv.close()
+    plain = me.make_venv("PPO")
+    assert not isinstance(plain, LearnedRewardVecEnv) and plain.num_envs == me.PPO_ENVS
+    plain.close()
+
+
+def test_reward_maps_mask_collisions_and_show_the_expert_potential():
+    layout = me.map_layout(seed=3)
+    maps = me.reward_maps(lambda X: X[:, 1].astype(float), layout, nx=6, ny=7)
+    free = maps["free"]
+    assert maps["learned"].shape == (7, 6) and free.any() and not free.all()  # walls are near the border
+    assert np.isnan(maps["learned"][~free]).all() and np.isnan(maps["expert"][~free]).all()
+    states_, _, extent = me.map_states(layout, nx=6, ny=7)
+    np.testing.assert_allclose(maps["expert"][free], -50.0 * states_[..., 0][free], rtol=1e-6)
+    assert np.all(states_[..., 2:4] == 0)  # at rest
+    x0, x1, y0, y1 = extent
+    p_corner = math.hypot(layout["goal"][0] - x0, layout["goal"][1] - y0)
+    assert states_[0, 0, 0] == pytest.approx(p_corner, abs=1e-4)
+
+
+def test_demos_save_load_round_trip_and_no_overwrite(tmp_path):
+    env = MirNavEnv(max_steps=4)
+    still = type("Still", (), {"predict": lambda self, obs, deterministic: (np.zeros(2), None)})()
+    demo = demos_mir.rollout(still, env, seed=1)
+    env.close()
+    demo["checkpoint_steps"] = 10
+    demos_mir.save([demo], tmp_path, {"note": "test"})
+    with pytest.raises(FileExistsError, match="--force"):
+        demos_mir.save([demo], tmp_path, {})
+    (back,) = demos_mir.load_demos(tmp_path)
+    assert back["outcome"] == "max_steps_exceeded" and back["states"].shape == (5, 20)
+    assert back["actions"].shape == (4, 2) and back["pose"].shape == (5, 3)
+    np.testing.assert_allclose(back["time"], np.arange(5) * DT, atol=1e-6)
+
+
+@pytest.mark.skipif(not (demos_mir.DEMO_DIR / "demos.json").exists(), reason="demos not generated")
+def test_committed_demos_schema():
+    demos = demos_mir.load_demos()
+    outcomes = [d["outcome"] for d in demos]
+    assert len(demos) == 30 and outcomes.count("success") == 15
+    assert set(outcomes) <= {"success", "collision", "max_steps_exceeded"}
+    for d in demos:
+        L = len(d["states"])
+        assert d["states"].dtype == np.float32 and d["states"].shape == (L, 20)
+        assert d["actions"].shape == (L - 1, 2) and np.abs(d["actions"]).max() <= 1.0
+        assert d["obstacles"].shape == (3, 3) and d["goal"].shape == (2,)
+        assert (d["outcome"] == "success") == (d["states"][-1, 0] < 0.2)
+    size = sum(p.stat().st_size for p in demos_mir.DEMO_DIR.iterdir())
+    assert size < 3_000_000

@@ -1,0 +1,180 @@
+"""Tests of peg_utils.rl.sb3: learned-reward VecEnv, training helper, success-rate evaluation."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium import spaces
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from peg_utils.rl import sb3 as rl_sb3
+
+
+class Walk(gym.Env):
+    """1-D walk: obs [position, 1]; action > 0 steps +1, else -1. Reaching +3 succeeds (reward 10),
+    reaching -3 fails (reward -10); truncated after `horizon` steps."""
+
+    def __init__(self, horizon=10):
+        self.observation_space = spaces.Box(-np.inf, np.inf, (2,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.horizon = horizon
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.pos, self.t = 0.0, 0
+        return np.array([self.pos, 1.0], np.float32), {}
+
+    def step(self, action):
+        self.pos += 1.0 if float(np.asarray(action).ravel()[0]) > 0 else -1.0
+        self.t += 1
+        success, failure = self.pos >= 3, self.pos <= -3
+        reward = 10.0 if success else -10.0 if failure else 0.0
+        truncated = not (success or failure) and self.t >= self.horizon
+        return np.array([self.pos, 1.0], np.float32), reward, success or failure, truncated, {"is_success": success}
+
+
+class CountingReward:
+    """reward = position, recording every batch it was called on."""
+
+    def __init__(self):
+        self.calls = []
+
+    def __call__(self, X):
+        self.calls.append(np.array(X))
+        return X[:, 0]
+
+
+def step_all(venv, actions):
+    venv.step_async(np.asarray(actions, dtype=np.float32).reshape(venv.num_envs, 1))
+    return venv.step_wait()
+
+
+def test_reward_is_the_learned_reward_of_the_state_reached_in_one_batch():
+    fn = CountingReward()
+    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk, Walk, Walk]), fn)
+    venv.reset()
+    obs, rewards, dones, infos = step_all(venv, [1, -1, 1])
+    np.testing.assert_allclose(rewards, [1, -1, 1])
+    assert len(fn.calls) == 1 and fn.calls[0].shape == (3, 2)  # one batched call per step
+    assert [i["true_reward"] for i in infos] == [0.0, 0.0, 0.0]
+    assert rewards.dtype == np.float32
+
+
+def test_final_transition_uses_the_terminal_observation_not_the_reset_state():
+    fn = CountingReward()
+    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk, Walk]), fn)
+    venv.reset()
+    for _ in range(2):
+        step_all(venv, [1, -1])
+    obs, rewards, dones, infos = step_all(venv, [1, -1])
+    assert dones.tolist() == [True, True]
+    np.testing.assert_allclose(obs[:, 0], [0, 0])  # auto-reset happened
+    np.testing.assert_allclose(rewards, [3, -3])  # but the reward is for where the episode ended
+    assert [i["true_reward"] for i in infos] == [10.0, -10.0]
+
+
+def test_absorbing_terminal_states_pay_their_reward_for_ever_but_not_on_truncation():
+    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk, lambda: Walk(horizon=3)]), CountingReward(),
+                                      absorbing_gamma=0.9)
+    venv.reset()
+    step_all(venv, [1, 1])
+    step_all(venv, [1, -1])
+    _, rewards, dones, infos = step_all(venv, [1, -1])  # env 0 terminates at +3, env 1 truncates at -1
+    assert dones.tolist() == [True, True] and infos[1]["TimeLimit.truncated"]
+    np.testing.assert_allclose(rewards, [3 / (1 - 0.9), -1.0], rtol=1e-6)
+
+
+def test_absorbing_key_limits_absorption_to_flagged_terminations():
+    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk, Walk]), CountingReward(), absorbing_gamma=0.5,
+                                      absorbing_key="is_success")
+    venv.reset()
+    for _ in range(2):
+        step_all(venv, [1, -1])
+    _, rewards, *_ = step_all(venv, [1, -1])
+    np.testing.assert_allclose(rewards, [3 / 0.5, -3])
+
+
+@pytest.mark.parametrize("fn, match", [(lambda X: X[:1, 0], "finite rewards"),
+                                       (lambda X: np.full(len(X), np.nan), "finite rewards")])
+def test_bad_reward_outputs_are_rejected(fn, match):
+    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk, Walk]), fn)
+    venv.reset()
+    with pytest.raises(ValueError, match=match):
+        step_all(venv, [1, 1])
+
+
+def test_constructor_rejects_bad_arguments():
+    with pytest.raises(ValueError, match="callable"):
+        rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk]), 3.0)
+    with pytest.raises(ValueError, match="absorbing_gamma"):
+        rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk]), CountingReward(), absorbing_gamma=1.0)
+    with pytest.raises(ValueError, match="n_envs"):
+        rl_sb3.learned_reward_env(Walk, CountingReward(), n_envs=0)
+
+
+def test_learned_reward_env_is_seeded_and_monitored():
+    venv = rl_sb3.learned_reward_env(Walk, CountingReward(), n_envs=2, seed=4)
+    assert venv.num_envs == 2
+    venv.reset()
+    for _ in range(3):
+        _, _, dones, infos = step_all(venv, [1, 1])
+    assert dones.all() and "episode" in infos[0]  # Monitor reports the env's own return
+    assert infos[0]["episode"]["r"] == 10.0
+
+
+def test_evaluate_success_counts_successes_with_a_wilson_interval():
+    always_right = rl_sb3.evaluate_success(lambda obs: np.array([1.0]), Walk, n_episodes=20, seed=0)
+    assert (always_right.successes, always_right.n, always_right.rate) == (20, 20, 1.0)
+    lo, hi = always_right.ci95
+    assert lo == pytest.approx(0.8389, abs=1e-3) and hi == pytest.approx(1.0)
+    never = rl_sb3.evaluate_success(lambda obs: np.array([-1.0]), Walk, n_episodes=10)
+    assert never.successes == 0 and never.ci95[0] == 0.0 and 0.2 < never.ci95[1] < 0.35
+
+
+class RandomStartWalk(Walk):
+    """Walk starting at -2 or +2, drawn from the env's seeded rng."""
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = super().reset(seed=seed)
+        self.pos = float(self.np_random.choice([-2.0, 2.0]))
+        return np.array([self.pos, 1.0], np.float32), info
+
+
+def test_evaluate_success_seeds_episode_k_with_seed_plus_k():
+    toward_nearest_end = lambda obs: np.array([np.sign(obs[0])])  # noqa: E731
+    result = rl_sb3.evaluate_success(toward_nearest_end, RandomStartWalk, n_episodes=30, seed=7)
+    starts = [RandomStartWalk().reset(seed=7 + k)[0][0] for k in range(30)]
+    assert result.successes == sum(s > 0 for s in starts)
+    assert 0 < result.successes < 30
+    assert rl_sb3.evaluate_success(toward_nearest_end, RandomStartWalk, n_episodes=30, seed=7) == result
+
+
+def test_success_interval_matches_statsmodels_and_validates():
+    s = rl_sb3.success_interval(80, 100)
+    assert s.rate == 0.8 and s.ci95 == pytest.approx((0.7112, 0.8666), abs=1e-4)
+    with pytest.raises(ValueError):
+        rl_sb3.success_interval(5, 4)
+    with pytest.raises(ValueError, match="n_episodes"):
+        rl_sb3.evaluate_success(lambda o: np.array([1.0]), Walk, n_episodes=0)
+
+
+def test_train_runs_ppo_seeded_and_restores_torch_threads():
+    import torch
+
+    before = torch.get_num_threads()
+    models = [rl_sb3.train("PPO", rl_sb3.learned_reward_env(Walk, CountingReward(), n_envs=2, seed=0), 128, seed=1,
+                           progress=True, n_steps=32, batch_size=32, n_epochs=2) for _ in range(2)]
+    assert torch.get_num_threads() == before
+    assert models[0].num_timesteps >= 128
+    obs = np.array([[0.0, 1.0], [2.0, 1.0]], np.float32)
+    np.testing.assert_array_equal(models[0].predict(obs, deterministic=True)[0],
+                                  models[1].predict(obs, deterministic=True)[0])
+    rate = rl_sb3.evaluate_success(models[0], Walk, n_episodes=3)
+    assert 0 <= rate.successes <= 3
+
+
+def test_train_validates_arguments():
+    venv = rl_sb3.learned_reward_env(Walk, CountingReward(), n_envs=1)
+    with pytest.raises(ValueError, match="unknown sb3 algorithm"):
+        rl_sb3.train("NotAnAlgo", venv, 10)
+    with pytest.raises(ValueError, match="total_timesteps"):
+        rl_sb3.train("PPO", venv, 0)

@@ -1,0 +1,110 @@
+"""The package layout and its dependency rule, checked on the source (docs/design.md, "Layout").
+
+Dependencies point one way: notebooks -> experiments -> method core. Concretely:
+
+- the method core (`peglearn`, `stl`, `rewards`, `baselines`, `plotting`, `rl/`) imports no
+  experiment and none of the entry points;
+- `peglearn.py` imports only the standard library, numpy and networkx (a researcher can lift it);
+- an experiment (`experiments/<section>/`) imports no other experiment;
+- the harness and the CLI (`repro`, `cli`) import no experiment; only the dispatchers
+  (`demos`, `bench`) reach into experiments.
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "peg_utils"
+CORE = {"peglearn", "stl", "rewards", "baselines", "plotting", "rl"}
+ENTRY_POINTS = {"repro", "cli", "bench", "demos"}
+DISPATCHERS = {"bench", "demos"}
+MAX_TOP_LEVEL_MODULES = 10
+MAX_LINES = 400
+
+
+def module_name(path: Path, package: Path) -> str:
+    parts = list(path.relative_to(package.parent).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imports_of(path: Path, package: Path) -> set[str]:
+    """Absolute names of every module imported by the file, relative imports resolved."""
+    name = module_name(path, package)
+    is_package = path.name == "__init__.py"
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = name.split(".")
+                base = base[: len(base) - node.level + (1 if is_package else 0)]
+                prefix = ".".join(base + ([node.module] if node.module else []))
+            else:
+                prefix = node.module
+            found.add(prefix)
+            found.update(f"{prefix}.{alias.name}" for alias in node.names)
+    return found
+
+
+def violations(package: Path) -> list[str]:
+    """Every import that breaks the dependency rule, as 'module imports target (rule)'."""
+    root = package.name
+    out = []
+    for path in sorted(package.rglob("*.py")):
+        name = module_name(path, package)
+        parts = name.split(".")
+        top = parts[1] if len(parts) > 1 else None
+        for target in sorted(imports_of(path, package)):
+            tparts = target.split(".")
+            if tparts[0] != root:
+                if top == "peglearn" and tparts[0] not in {"numpy", "networkx"} \
+                        and tparts[0] not in sys.stdlib_module_names:
+                    out.append(f"{name} imports {target} (peglearn.py uses only numpy and networkx)")
+                continue
+            ttop = tparts[1] if len(tparts) > 1 else None
+            if top in CORE and (ttop == "experiments" or ttop in ENTRY_POINTS):
+                out.append(f"{name} imports {target} (the method core imports no experiment or entry point)")
+            elif top == "experiments" and ttop == "experiments" and len(parts) > 2 and len(tparts) > 2 \
+                    and tparts[2] != parts[2]:
+                out.append(f"{name} imports {target} (an experiment imports no other experiment)")
+            elif top in ENTRY_POINTS - DISPATCHERS and ttop == "experiments":
+                out.append(f"{name} imports {target} (the harness and the CLI import no experiment)")
+    return out
+
+
+def test_the_package_follows_the_dependency_rule():
+    assert violations(PACKAGE) == []
+
+
+@pytest.mark.parametrize("module, line, rule", [
+    ("peglearn.py", "import pandas", "numpy and networkx"),
+    ("rewards.py", "from .experiments.grid import env", "no experiment"),
+    ("stl.py", "from peg_utils import repro", "no experiment or entry point"),
+    ("experiments/grid/experiment.py", "from peg_utils.experiments.car2d import env", "no other experiment"),
+    ("experiments/mir/demos.py", "from ..car2d.env import Car", "no other experiment"),
+    ("repro.py", "from .experiments.jigsaws import data", "import no experiment"),
+])
+def test_a_forbidden_import_is_reported(tmp_path, module, line, rule):
+    """The checker itself can fail: a copy of the package with one forbidden import is caught."""
+    import shutil
+    copy = tmp_path / "peg_utils"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    target = copy / module
+    target.write_text(line + "\n" + target.read_text())
+    found = violations(copy)
+    assert found and all(rule in f for f in found), found
+
+
+def test_the_top_level_is_small_and_modules_are_short():
+    top = sorted(p.name for p in PACKAGE.glob("*.py") if p.name != "__init__.py")
+    assert len(top) <= MAX_TOP_LEVEL_MODULES, top
+    sections = sorted(p.name for p in (PACKAGE / "experiments").iterdir() if (p / "__init__.py").exists())
+    assert sections == ["car2d", "driving", "grid", "jigsaws", "mir"]
+    long = {str(p.relative_to(PACKAGE)): n for p in PACKAGE.rglob("*.py")
+            if (n := len(p.read_text().splitlines())) > MAX_LINES}
+    assert long == {}, f"modules over {MAX_LINES} lines: split them by job"
