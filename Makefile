@@ -18,7 +18,7 @@ define timed
 	echo ">>> $(1): $$([ $$rc = 0 ] && echo done || echo FAILED) in $$(( $$(date +%s) - start )) s"; exit $$rc
 endef
 
-.PHONY: help setup test test-unit test-notebooks reproduce bench lock clean
+.PHONY: help setup lint test test-unit test-notebooks reproduce bench lock clean
 
 help: ## list the targets
 	@echo "peglearn-repro targets:"
@@ -34,7 +34,10 @@ $(STAMP): environment.lock pyproject.toml
 	  $(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . && \
 	  touch $(STAMP))
 
-test: test-unit test-notebooks ## unit/property tests, then nbval on the notebooks at PEG_BUDGET=fast
+lint: $(STAMP) ## ruff (pyproject.toml's rules) over peg_utils/, tests/ and the data scripts
+	$(call timed,lint: ruff check, $(VENV)/bin/ruff check peg_utils tests data)
+
+test: lint test-unit test-notebooks ## lint, unit/property tests, then nbval on the notebooks at PEG_BUDGET=fast
 
 test-unit: $(STAMP) ## pytest tests/ only
 	$(call timed,test-unit: pytest tests, $(PY) -m pytest -q tests)

@@ -38,8 +38,8 @@ import numpy as np
 from sklearn.cluster import KMeans
 from sklearn.svm import SVC
 
-from .rl.tabular import sampling_tables
 from .peglearn import rank_levels
+from .rl.tabular import sampling_tables
 
 IRL_METHODS = ("maxent", "mce")
 

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .peglearn import learn_graph
+from .repro import refuse_overwrite
 from .stl import normalize
 
 ID_HEADERS = {"", "id", "demo", "name", "trial"}
@@ -64,9 +65,10 @@ def read_scores(path: Path, id_column: bool = False) -> tuple[list[str], np.ndar
 
 
 def _check_outputs(paths: list[Path | None], force: bool) -> None:
-    for p in paths:
-        if p is not None and p.exists() and not force:
-            raise InputError(f"{p} exists; pass --force to overwrite it")
+    try:
+        refuse_overwrite(paths, force, "pass --force to overwrite it")
+    except FileExistsError as err:
+        raise InputError(str(err)) from None
 
 
 def main(argv: list[str] | None = None) -> int:

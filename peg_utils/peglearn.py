@@ -178,9 +178,44 @@ def rank_levels(values, tol: float = 0.0) -> np.ndarray:
     return v.shape[-1] - better.sum(axis=-2)
 
 
-@dataclass(frozen=True)
+def compare_edges(learned, reference) -> dict:
+    """Compare a learned graph with a reference one, edge by edge.
+
+    Parameters
+    ----------
+    learned, reference : PerformanceGraph, networkx DiGraph or iterable of (u, v[, weight]) edges
+
+    Returns
+    -------
+    dict
+        Counts ``reference_edges``, ``learned_edges``, ``matched`` (same edge, same direction),
+        ``reversed`` (a reference edge learned the other way), ``missing`` (a reference pair with no
+        edge either way), ``extra`` (a learned pair absent from the reference either way), and the
+        sorted edges of each as ``<name>_list``. So reference = matched + reversed + missing and
+        learned = matched + reversed + extra.
+    """
+    got, ref = _edge_pairs(learned), _edge_pairs(reference)
+    matched = got & ref
+    reversed_ = {(u, v) for u, v in ref if (v, u) in got}
+    missing = ref - matched - reversed_
+    extra = {(u, v) for u, v in got if (u, v) not in ref and (v, u) not in ref}
+    lists = {"matched": matched, "reversed": reversed_, "missing": missing, "extra": extra}
+    return {"reference_edges": len(ref), "learned_edges": len(got),
+            **{k: len(v) for k, v in lists.items()},
+            **{f"{k}_list": sorted(v) for k, v in lists.items()}}
+
+
+def _edge_pairs(graph) -> set[tuple[str, str]]:
+    if isinstance(graph, PerformanceGraph):
+        return graph.edge_set()
+    if isinstance(graph, nx.DiGraph):
+        return {(str(u), str(v)) for u, v in graph.edges()}
+    return {(str(e[0]), str(e[1])) for e in graph}
+
+
+@dataclass(frozen=True, eq=False)
 class PerformanceGraph:
-    """A learned performance graph over named specifications.
+    """A performance graph over named specifications (learned, or given by a user).
 
     Attributes
     ----------
@@ -188,16 +223,67 @@ class PerformanceGraph:
         Specification names, in column order.
     eps : float
         Threshold used by Alg. 1 and Alg. 2.
-    mean_graph : ndarray (n, n)
-        G', the edge-wise mean of the local graphs.
-    adjacency : ndarray (n, n)
+    mean_graph : ndarray (n, n), read-only
+        G', the edge-wise mean of the local graphs (a user's graph is its own mean graph).
+    adjacency : ndarray (n, n), read-only
         The reduced DAG; ``adjacency[i, j] > 0`` is an edge i -> j.
+
+    Two graphs are equal when specs, eps and both matrices are equal.
     """
 
     specs: tuple[str, ...]
     eps: float
     mean_graph: np.ndarray
     adjacency: np.ndarray
+
+    def __post_init__(self):
+        for name in ("mean_graph", "adjacency"):
+            arr = np.array(getattr(self, name), dtype=float)  # a private copy, then frozen
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        object.__setattr__(self, "specs", tuple(self.specs))
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, PerformanceGraph):
+            return NotImplemented
+        return (self.specs == other.specs and self.eps == other.eps
+                and np.array_equal(self.mean_graph, other.mean_graph)
+                and np.array_equal(self.adjacency, other.adjacency))
+
+    __hash__ = None  # mutable-looking arrays inside: equal graphs need not hash alike
+
+    @classmethod
+    def from_edges(cls, specs: Sequence[str], edges, eps: float = 0.0) -> PerformanceGraph:
+        """A user-defined graph from ``(u, v)`` or ``(u, v, weight)`` edges over ``specs``.
+
+        Unweighted edges get weight 1. The graph is its own mean graph, so
+        ``reduce_graph(g.mean_graph, eps) == g.adjacency`` holds as for a learned graph.
+
+        Raises
+        ------
+        ValueError
+            An edge names an unknown spec, is a self-loop or is repeated, a weight is not
+            positive, or the edges form a cycle.
+        """
+        names = _check_specs(specs, len(specs))
+        index = {s: i for i, s in enumerate(names)}
+        A = np.zeros((len(names), len(names)))
+        for edge in edges:
+            u, v, *w = edge
+            if u not in index or v not in index:
+                raise ValueError(f"edge ({u}, {v}) names a spec not in {list(names)}")
+            if u == v or A[index[u], index[v]]:
+                raise ValueError(f"edge ({u}, {v}) is a self-loop or given twice")
+            weight = float(w[0]) if w else 1.0
+            if not (np.isfinite(weight) and weight > 0):
+                raise ValueError(f"edge ({u}, {v}) needs a positive weight, got {weight}")
+            A[index[u], index[v]] = weight
+        dag_weights(A)  # raises on a cycle
+        return cls(names, _check_eps(eps), A, A)
+
+    def edge_set(self) -> set[tuple[str, str]]:
+        """The edges as a set of ``(u, v)`` spec-name pairs."""
+        return {(u, v) for u, v, _ in self.edges()}
 
     @property
     def weights(self) -> np.ndarray:

@@ -42,6 +42,26 @@ def budget() -> str:
     return value
 
 
+def select_config(configs: dict, name: str | None = None):
+    """The configuration of budget ``name`` (default: the current `budget()`) from an experiment's
+    ``CONFIGS = {"fast": Config(...), "full": Config(...)}``; an unknown budget is an error."""
+    name = budget() if name is None else name
+    if name not in configs:
+        raise ValueError(f"budget must be one of {tuple(configs)}, got {name!r}")
+    return configs[name]
+
+
+def config_record(config) -> dict:
+    """A JSON-ready dict of a configuration (a dataclass or a mapping), for metrics.json."""
+    import dataclasses
+
+    if dataclasses.is_dataclass(config):
+        config = dataclasses.asdict(config)
+    if not isinstance(config, dict):
+        raise ValueError(f"config must be a dataclass or a dict, got {type(config).__name__}")
+    return json.loads(json.dumps(config, default=_json_default))
+
+
 def results_dir() -> Path:
     """Root of the results for the current budget (see module docstring)."""
     override = os.environ.get("PEG_RESULTS_DIR")
@@ -81,6 +101,15 @@ def _atomic_write(path: Path, write) -> Path:
     return path
 
 
+def refuse_overwrite(paths, force: bool, how: str = "pass --force to overwrite") -> None:
+    """The one overwrite guard: unless ``force``, raise FileExistsError naming the first existing
+    path among ``paths`` and how many exist, with ``how`` as the fix."""
+    existing = [Path(p) for p in paths if p is not None and Path(p).exists()]
+    if existing and not force:
+        more = f" (and {len(existing) - 1} more)" if len(existing) > 1 else ""
+        raise FileExistsError(f"{existing[0]} exists{more}; {how}")
+
+
 def save_figure(fig, name: str, dpi: int = 120) -> Path:
     """Save a matplotlib figure as ``<results>/figures/<name>.png`` (atomically) and return the path."""
     if not name or "/" in name or name.endswith(".png"):
@@ -115,12 +144,13 @@ def git_commit() -> str:
     return commit + ("+dirty" if changed else "")
 
 
-def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = None) -> Path:
+def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = None, config=None) -> Path:
     """Write ``<results>/<notebook>/metrics.json`` atomically (schema: docs/design.md, section 5).
 
     Each row needs key, label, paper (None if the paper gives no number), reproduced, unit;
     n, ci95 and bound ("upper" when the paper's number is an upper bound such as "< 30 s",
-    "lower" for a lower bound) are optional. Keys must be unique.
+    "lower" for a lower bound) are optional. Keys must be unique. ``config`` (the experiment's
+    resolved configuration: budget sizes, eps, scales, hyperparameters) is recorded as "config".
     """
     rows = [_check_row(dict(r)) for r in rows]
     keys = [r["key"] for r in rows]
@@ -128,7 +158,8 @@ def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = Non
         raise ValueError(f"duplicate metrics keys: {sorted({k for k in keys if keys.count(k) > 1})}")
     doc = {"notebook": notebook, "budget": budget(),
            "runtime_s": None if runtime_s is None else round(float(runtime_s), 1),
-           "git_commit": git_commit(), "rows": rows}
+           "git_commit": git_commit(),
+           "config": None if config is None else config_record(config), "rows": rows}
     data = json.dumps(doc, indent=1, default=_json_default).encode() + b"\n"
     return _atomic_write(results_dir() / notebook / "metrics.json", lambda fh: fh.write(data))
 

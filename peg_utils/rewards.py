@@ -13,9 +13,14 @@ facts the papers state, and uses it identically for the PeGLearn DAG and a user-
 3. Discrete domains: a cell's reward is the mean state reward over every visit of every demo;
    unvisited cells get 0 (`tabular_rewards`).
 4. Continuous domains: states are scaled to [0, 1] by the domain's bounds; each state is spread
-   over k = 20 samples N(s, sigma^2 I) with sigma = 0.03 carrying that state's reward; an MLP
-   (ReLU, 2 hidden layers: 200 units for the 2D car, 512 for MiR) regresses reward on state with
-   Adam, MSE and early stopping on a held-out 10% (`infer_rewards`).
+   over k = `SAMPLES_PER_STATE` samples N(s, sigma^2 I), sigma = `SAMPLE_SIGMA`, carrying that
+   state's reward; an MLP (ReLU; its hidden widths are the domain's, 2 x 200 for the 2D car and
+   2 x 512 for MiR as the paper's appendix states) regresses reward on state with Adam, MSE and
+   early stopping on a held-out 10% (`infer_rewards`).
+
+The pipeline, graph -> eq. 2 weights -> demo scores -> rewards, is `lfdstl_tabular` (discrete
+states) and `lfdstl_continuous` (states in R^d); both return an `LfDSTLRewards`. The graph is an
+argument, so the caller rewards with the graph it shows (learned or user-defined).
 """
 
 from __future__ import annotations
@@ -25,6 +30,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from .peglearn import PerformanceGraph
+
+#: Gaussian samples per demonstration state and their spread in the unit-scaled state: the values
+#: the paper gives for LfD-STL's continuous reward inference (k = 20, sigma = 0.03).
+SAMPLES_PER_STATE = 20
+SAMPLE_SIGMA = 0.03
 
 
 def demo_scores(Z, weights) -> np.ndarray:
@@ -127,7 +139,7 @@ def fit_reward_mlp(X, y, hidden: Sequence[int] = (200, 200), seed: int = 0, lr: 
     opt = torch.optim.Adam(net.parameters(), lr=lr)
     Xt, yt = torch.from_numpy(X), torch.from_numpy(y)
     best, best_state, stale, history = float("inf"), None, 0, []
-    for epoch in range(1, max_epochs + 1):
+    for epoch in range(1, max_epochs + 1):  # noqa: B007 - the last epoch run is returned
         net.train()
         for idx in np.array_split(rng.permutation(train), max(1, len(train) // batch_size)):
             opt.zero_grad()
@@ -152,7 +164,8 @@ def fit_reward_mlp(X, y, hidden: Sequence[int] = (200, 200), seed: int = 0, lr: 
     return net, epoch, best, history
 
 
-def infer_rewards(demo_states: Sequence[np.ndarray], r, low, high, k: int = 20, sigma: float = 0.03,
+def infer_rewards(demo_states: Sequence[np.ndarray], r, low, high, k: int = SAMPLES_PER_STATE,
+                  sigma: float = SAMPLE_SIGMA,
                   hidden: Sequence[int] = (200, 200), seed: int = 0, **fit_kwargs) -> RewardModel:
     """Continuous LfD-STL reward inference (steps 2 and 4 of the module docstring).
 
@@ -188,3 +201,59 @@ def infer_rewards(demo_states: Sequence[np.ndarray], r, low, high, k: int = 20, 
     model.net, model.epochs, model.val_loss, model.history = fit_reward_mlp(Xs, ys, hidden, seed, **fit_kwargs)
     model.train_seconds = time.perf_counter() - start
     return model
+
+
+@dataclass(frozen=True)
+class LfDSTLRewards:
+    """What the LfD-STL pipeline produced for one graph.
+
+    Attributes
+    ----------
+    graph : PerformanceGraph
+        The graph whose eq. 2 weights were used.
+    weights : ndarray (n,)
+        Its eq. 2 weights.
+    demo_scores : ndarray (m,)
+        ``r = Z w_hat`` (`demo_scores`).
+    reward : ndarray (n_states,) or RewardModel
+        The per-state reward table (tabular) or the fitted reward regressor (continuous).
+    seconds : float
+        Wall time of scores and rewards (the graph was learned before).
+    """
+
+    graph: PerformanceGraph
+    weights: np.ndarray
+    demo_scores: np.ndarray
+    reward: np.ndarray | RewardModel
+    seconds: float
+
+
+def _scores_for(graph: PerformanceGraph, Z) -> tuple[np.ndarray, np.ndarray]:
+    """eq. 2 weights of ``graph`` and ``r = Z w_hat``; DataFrame columns must be the graph's specs."""
+    if not isinstance(graph, PerformanceGraph):
+        raise ValueError(f"graph must be a PerformanceGraph, got {type(graph).__name__}")
+    columns = getattr(Z, "columns", None)
+    if columns is not None and tuple(str(c) for c in columns) != graph.specs:
+        raise ValueError(f"Z's columns {list(columns)} are not the graph's specs {list(graph.specs)}")
+    return graph.weights, demo_scores(Z, graph.weights)
+
+
+def lfdstl_tabular(graph: PerformanceGraph, Z, state_seqs: Sequence[Sequence[int]],
+                   n_states: int) -> LfDSTLRewards:
+    """Discrete-state LfD-STL rewards (steps 1-3 of the module docstring) for ``graph``."""
+    start = time.perf_counter()
+    weights, r = _scores_for(graph, Z)
+    table = tabular_rewards(state_seqs, r, n_states)
+    return LfDSTLRewards(graph, weights, r, table, time.perf_counter() - start)
+
+
+def lfdstl_continuous(graph: PerformanceGraph, Z, demo_states: Sequence[np.ndarray], low, high,
+                      hidden: Sequence[int], seed: int = 0, **fit_kwargs) -> LfDSTLRewards:
+    """Continuous-state LfD-STL rewards (steps 1, 2 and 4) for ``graph``: a `RewardModel`.
+
+    ``hidden`` is the domain's MLP widths; ``fit_kwargs`` go to `fit_reward_mlp` (e.g. an epoch cap).
+    """
+    start = time.perf_counter()
+    weights, r = _scores_for(graph, Z)
+    model = infer_rewards(demo_states, r, low, high, hidden=hidden, seed=seed, **fit_kwargs)
+    return LfDSTLRewards(graph, weights, r, model, time.perf_counter() - start)

@@ -51,7 +51,7 @@ def _quiet_rtamt():
             root.removeHandler(guard)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _monitor(formula, variables):
     """Parse ``formula`` once into an rtamt offline monitor over float ``variables``."""
     with _quiet_rtamt():

@@ -5,7 +5,8 @@ Dependencies point one way: notebooks -> experiments -> method core. Concretely:
 - the method core (`peglearn`, `stl`, `rewards`, `baselines`, `plotting`, `rl/`) imports no
   experiment and none of the entry points;
 - `peglearn.py` imports only the standard library, numpy and networkx (a researcher can lift it);
-- an experiment (`experiments/<section>/`) imports no other experiment;
+- an experiment (`experiments/<section>/`) imports no other experiment (what they share is in
+  `experiments/shared.py`);
 - the harness and the CLI (`repro`, `cli`) import no experiment; only the dispatchers
   (`demos`, `bench`) reach into experiments.
 """
@@ -70,7 +71,7 @@ def violations(package: Path) -> list[str]:
             if top in CORE and (ttop == "experiments" or ttop in ENTRY_POINTS):
                 out.append(f"{name} imports {target} (the method core imports no experiment or entry point)")
             elif top == "experiments" and ttop == "experiments" and len(parts) > 2 and len(tparts) > 2 \
-                    and tparts[2] != parts[2]:
+                    and tparts[2] != parts[2] and (package / "experiments" / tparts[2]).is_dir():
                 out.append(f"{name} imports {target} (an experiment imports no other experiment)")
             elif top in ENTRY_POINTS - DISPATCHERS and ttop == "experiments":
                 out.append(f"{name} imports {target} (the harness and the CLI import no experiment)")
@@ -108,3 +109,4 @@ def test_the_top_level_is_small_and_modules_are_short():
     long = {str(p.relative_to(PACKAGE)): n for p in PACKAGE.rglob("*.py")
             if (n := len(p.read_text().splitlines())) > MAX_LINES}
     assert long == {}, f"modules over {MAX_LINES} lines: split them by job"
+

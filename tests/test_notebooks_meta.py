@@ -6,13 +6,17 @@ from pathlib import Path
 import pytest
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
+EXPECTED = ["01_gridworld", "02_car2d", "03_mir_navigation", "04_driving_survey", "05_jigsaws"]
+
+
+def test_every_paper_section_has_its_committed_notebook():
+    assert [p.stem for p in NOTEBOOKS][:len(EXPECTED)] == EXPECTED
 
 
 def cells(path):
     return json.loads(path.read_text())["cells"]
 
 
-@pytest.mark.skipif(not NOTEBOOKS, reason="no notebooks yet")
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_has_parameters_cell_and_metrics_writer(path):
     code = [c for c in cells(path) if c["cell_type"] == "code"]
@@ -23,7 +27,6 @@ def test_notebook_has_parameters_cell_and_metrics_writer(path):
     assert cells(path)[0]["cell_type"] == "markdown", "the first cell says what the notebook reproduces"
 
 
-@pytest.mark.skipif(not NOTEBOOKS, reason="no notebooks yet")
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_is_small_and_executed(path):
     assert path.stat().st_size < 2 * 2**20, "keep committed notebooks under 2 MB"

@@ -8,42 +8,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from peg_utils.peglearn import PerformanceGraph, dag_weights, learn_graph, local_graph
+from peg_utils.bench import literal_learn_graph, literal_local_graph
+from peg_utils.peglearn import PerformanceGraph, compare_edges, dag_weights, learn_graph, local_graph, reduce_graph
 
 
 def edge_set(A, specs=None):
     names = specs or [f"phi{i + 1}" for i in range(len(A))]
     return {(names[i], names[j]) for i, j in zip(*np.nonzero(np.asarray(A) > 0))}
-
-
-# --- the literal transcription of Alg. 1 and Alg. 2: the oracle the vectorised code must equal ---
-
-def oracle_local(scores, eps):
-    """Alg. 1, line by line (tolerance 1e-9 as docs/design.md, section 3, fixes)."""
-    n = len(scores)
-    G = np.zeros((n, n))
-    S = sorted(enumerate(scores), key=lambda p: -p[1])  # lines 3-5, stable order for ties
-    for k in range(n - 1):
-        phi, v = S[k]
-        for j in range(k + 1, n):
-            phi2, v2 = S[j]
-            if v - v2 >= eps - 1e-9:
-                G[phi, phi2] += v - v2
-    return G
-
-
-def oracle_global(Z, eps):
-    """Alg. 2, line by line."""
-    graphs = [oracle_local(row, eps) for row in Z]
-    Gp = sum(graphs) / len(graphs)
-    n = Gp.shape[0]
-    G = np.zeros((n, n))
-    for i in range(n):
-        for j in range(n):
-            G[i, j] = max(0.0, Gp[i, j] - Gp[j, i])
-            if G[i, j] < eps - 1e-9:
-                G[i, j] = 0.0
-    return Gp, G
 
 
 # --- the paper's worked examples ---
@@ -183,11 +154,11 @@ eps_values = st.sampled_from([0.0, 0.125, 0.25, 0.5, 1.0, 2.0])
 @given(score_matrices, eps_values)
 def test_equals_literal_transcription(Z, eps):
     g = learn_graph(Z, eps)
-    Gp, G = oracle_global(Z, eps)
+    Gp, G = literal_learn_graph(Z, eps)
     np.testing.assert_allclose(g.mean_graph, Gp, atol=1e-12)
     np.testing.assert_allclose(g.adjacency, G, atol=1e-12)
     for row in Z:
-        np.testing.assert_allclose(local_graph(row, eps), oracle_local(row, eps), atol=1e-12)
+        np.testing.assert_allclose(local_graph(row, eps), literal_local_graph(row, eps), atol=1e-12)
 
 
 @settings(max_examples=200, deadline=None)
@@ -248,3 +219,54 @@ def test_chunking_matches_unchunked(monkeypatch):
     chunked = learn_graph(Z, 0.3)
     np.testing.assert_allclose(chunked.mean_graph, full.mean_graph, atol=1e-12)
     np.testing.assert_array_equal(chunked.adjacency > 0, full.adjacency > 0)
+
+
+# --- graph utilities: from_edges, edge_set, compare_edges, equality ---
+
+def test_compare_edges_counts_every_pair_once():
+    ref = [("Q", "TR"), ("TR", "TM"), ("SNH", "TM"), ("Q", "FO")]
+    got = [("Q", "TR"), ("TM", "TR"), ("P", "TM")]
+    d = compare_edges(got, ref)
+    assert (d["matched"], d["reversed"], d["missing"], d["extra"]) == (1, 1, 2, 1)
+    assert d["reversed_list"] == [("TR", "TM")] and d["extra_list"] == [("P", "TM")]
+    assert d["matched"] + d["reversed"] + d["missing"] == d["reference_edges"]
+    assert d["matched"] + d["reversed"] + d["extra"] == d["learned_edges"]
+
+
+def test_compare_edges_accepts_graphs_digraphs_and_weighted_triples():
+    g = PerformanceGraph.from_edges(["a", "b", "c"], [("a", "b", 0.5), ("b", "c")])
+    ref = nx.DiGraph([("a", "b"), ("c", "b"), ("a", "c")])
+    for learned in (g, g.edges(), nx.DiGraph(g.edge_set())):
+        d = compare_edges(learned, ref)
+        assert d["matched_list"] == [("a", "b")] and d["reversed_list"] == [("c", "b")]
+        assert d["missing_list"] == [("a", "c")] and d["extra_list"] == []
+
+
+def test_from_edges_builds_a_dag_that_reduces_to_itself():
+    g = PerformanceGraph.from_edges(["p1", "p2", "p3", "p4"], [("p2", "p1"), ("p3", "p1"), ("p1", "p4", 2.0)])
+    assert g.edge_set() == {("p2", "p1"), ("p3", "p1"), ("p1", "p4")}
+    assert g.adjacency[0, 3] == 2.0 and g.adjacency[1, 0] == 1.0
+    assert g.weights.tolist() == [2, 4, 4, 1]
+    np.testing.assert_array_equal(reduce_graph(g.mean_graph, g.eps), g.adjacency)
+    assert PerformanceGraph.from_dict(g.to_dict()) == g
+
+
+@pytest.mark.parametrize("edges, match", [
+    ([("a", "z")], "not in"), ([("a", "a")], "self-loop"), ([("a", "b"), ("a", "b")], "twice"),
+    ([("a", "b", 0.0)], "positive weight"), ([("a", "b"), ("b", "a")], "cycle"),
+])
+def test_from_edges_rejects_bad_edges(edges, match):
+    with pytest.raises(ValueError, match=match):
+        PerformanceGraph.from_edges(["a", "b"], edges)
+
+
+def test_graphs_compare_by_value_and_their_arrays_are_read_only():
+    Z = [[1.0, 0.5, 0.2], [0.9, 0.6, 0.1]]
+    g, h = learn_graph(Z, 0.1), learn_graph(np.array(Z), 0.1)
+    assert g == h and g is not h and g != learn_graph(Z, 0.0) and g != "graph"
+    with pytest.raises(ValueError, match="read-only"):
+        g.adjacency[0, 1] = 5.0
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    k = PerformanceGraph(("a", "b"), 0.0, A, A)
+    A[0, 1] = 7.0  # the caller's array is copied, not shared
+    assert k.adjacency[0, 1] == 1.0

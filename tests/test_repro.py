@@ -122,8 +122,7 @@ def test_committed_summary_matches_committed_metrics(tmp_path):
     import shutil
 
     committed = repro.ROOT / "results"
-    if not (committed / "summary.md").exists():
-        pytest.skip("no committed summary yet")
+    assert (committed / "summary.md").exists(), "results/summary.md is committed; `make reproduce` writes it"
     for path in committed.glob("*/metrics.json"):
         (tmp_path / path.parent.name).mkdir()
         shutil.copy(path, tmp_path / path.parent.name / "metrics.json")

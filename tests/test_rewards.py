@@ -1,20 +1,24 @@
 """Tests of peg_utils.rewards: the reconstructed LfD-STL reward inference (docs/design.md, section 6)."""
 
 import numpy as np
+import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from peg_utils.peglearn import PerformanceGraph, learn_graph
 from peg_utils.rewards import (
+    LfDSTLRewards,
     RewardModel,
     demo_scores,
     fit_reward_mlp,
     gaussian_samples,
     infer_rewards,
+    lfdstl_continuous,
+    lfdstl_tabular,
     state_rewards,
     tabular_rewards,
 )
-
 
 # ---- demo_scores: r = Z (w / sum w) ------------------------------------------------------------
 
@@ -216,3 +220,33 @@ def test_bad_values_are_named():
         rewards.gaussian_samples(np.zeros((3, 2)), k=2.5)
     with pytest.raises(ValueError, match="finite"):
         rewards.fit_reward_mlp(np.zeros((20, 2)), np.full(20, np.nan))
+
+
+# ---- the pipeline: graph -> eq. 2 weights -> demo scores -> rewards -----------------------------
+
+def test_lfdstl_tabular_is_the_steps_in_order():
+    Z = pd.DataFrame([[0.9, 0.1], [-0.5, 0.2]], columns=["a", "b"])
+    graph = PerformanceGraph.from_edges(["a", "b"], [("b", "a")])  # w = (1, 2)
+    res = lfdstl_tabular(graph, Z, [[0, 1, 2], [2, 3]], n_states=4)
+    assert isinstance(res, LfDSTLRewards) and res.graph is graph and res.weights.tolist() == [1, 2]
+    r = Z.to_numpy() @ np.array([1, 2]) / 3
+    np.testing.assert_allclose(res.demo_scores, r)
+    np.testing.assert_allclose(res.reward, tabular_rewards([[0, 1, 2], [2, 3]], r, 4))
+    assert res.seconds >= 0
+
+
+def test_lfdstl_continuous_uses_the_graph_it_is_given():
+    Z = np.array([[0.8, 0.6], [-0.9, 0.7]])  # the learned graph puts b above a; the given one a above b
+    given = PerformanceGraph.from_edges(["phi1", "phi2"], [("phi1", "phi2")])
+    assert learn_graph(Z, 0.1).edge_set() == {("phi2", "phi1")}
+    res = lfdstl_continuous(given, Z, toy_demos(), low=[0, 0], high=[10, 5], hidden=(8,), seed=0, max_epochs=2)
+    assert res.weights.tolist() == [2, 1] and isinstance(res.reward, RewardModel)
+    np.testing.assert_allclose(res.demo_scores, Z @ np.array([2, 1]) / 3)
+
+
+def test_lfdstl_refuses_columns_that_are_not_the_graphs_specs():
+    graph = PerformanceGraph.from_edges(["a", "b"], [("a", "b")])
+    with pytest.raises(ValueError, match="not the graph's specs"):
+        lfdstl_tabular(graph, pd.DataFrame([[1.0, 0.0]], columns=["b", "a"]), [[0]], 1)
+    with pytest.raises(ValueError, match="PerformanceGraph"):
+        lfdstl_tabular(np.eye(2), np.ones((1, 2)), [[0]], 1)

@@ -219,7 +219,8 @@ def test_normalize_ndarray_stays_ndarray():
     assert isinstance(out, np.ndarray)
     np.testing.assert_allclose(out, np.tanh(2 * Z))
     np.testing.assert_allclose(normalize(Z, scale=(1.0, 4.0)), np.tanh(Z / [1.0, 4.0]))
-    assert np.all(np.abs(normalize(100 * Z)) <= 1)
+    np.testing.assert_allclose(normalize(Z), np.tanh(Z))  # the default scale is 1
+    assert (np.argsort(normalize(Z), axis=0) == np.argsort(Z, axis=0)).all()  # order within a spec is kept
 
 
 @pytest.mark.parametrize(

@@ -63,7 +63,7 @@ def main(argv=None) -> None:
         path = args.out / f"{SYNTHETIC_PREFIX}meta_file_{task}.txt"
         try:
             write_meta_file(synthetic_ratings(task, args.seed + k), path, header, overwrite=args.force)
-        except ValueError as exc:
+        except FileExistsError as exc:
             raise SystemExit(f"make_synthetic: {exc}") from None
         print(f"wrote {path}")
 

@@ -164,12 +164,18 @@ def train(algo, venv: VecEnv, total_timesteps: int, seed: int = 0, progress: boo
 
 @dataclass(frozen=True)
 class SuccessRate:
-    """Outcome of `evaluate_success`: successes out of n, the rate and its 95% Wilson interval."""
+    """Outcome of `evaluate_success`: successes out of n, the rate and its 95% Wilson interval.
+
+    ``truncated`` counts episodes the env ended by its own time limit and ``cut`` those stopped by
+    the ``max_steps`` safety cap; both are failures, reported so that a time-out is not silent.
+    """
 
     successes: int
     n: int
     rate: float
     ci95: tuple[float, float]
+    truncated: int = 0
+    cut: int = 0
 
 
 def success_interval(successes: int, n: int) -> SuccessRate:
@@ -191,26 +197,40 @@ def evaluate_success(policy, env_fn: Callable, n_episodes: int = 100, seed: int 
     ----------
     policy : sb3 model (has ``predict``) or callable obs -> action
     env_fn : callable returning a fresh gymnasium env
-    success_key : info key that is true on the last step of a successful episode
+    success_key : info key that is true on the last step of a successful episode (sb3's
+        ``is_success``, which every env of this package sets)
     max_steps : safety cap on steps per episode, for envs without a time limit
 
     Returns
     -------
-    SuccessRate
+    SuccessRate, with the env's time-limit truncations and the capped episodes counted apart.
+
+    Raises
+    ------
+    ValueError
+        If the env's final info lacks ``success_key`` (a wrong key would read as 0% success).
     """
     if int(n_episodes) != n_episodes or n_episodes < 1:
         raise ValueError(f"n_episodes must be a positive integer, got {n_episodes}")
     act = (lambda o: policy.predict(o, deterministic=deterministic)[0]) if hasattr(policy, "predict") else policy
     env = env_fn()
-    successes = 0
+    successes = truncations = cut = 0
     try:
         for k in range(int(n_episodes)):
             obs, info = env.reset(seed=seed + k)
-            done, steps = False, 0
-            while not done and steps < max_steps:
+            terminated = truncated = False
+            steps = 0
+            while not (terminated or truncated) and steps < max_steps:
                 obs, _, terminated, truncated, info = env.step(act(obs))
-                done, steps = terminated or truncated, steps + 1
+                steps += 1
+            if not (terminated or truncated):
+                cut += 1
+            elif success_key not in info:
+                raise ValueError(f"the env's final info has no {success_key!r} key (keys: {sorted(info)}); "
+                                 "pass the env's success key as success_key")
             successes += bool(info.get(success_key, False))
+            truncations += bool(truncated and not terminated)
     finally:
         env.close()
-    return success_interval(successes, int(n_episodes))
+    rate = success_interval(successes, int(n_episodes))
+    return SuccessRate(rate.successes, rate.n, rate.rate, rate.ci95, truncations, cut)

@@ -130,6 +130,47 @@ def test_evaluate_success_counts_successes_with_a_wilson_interval():
     assert never.successes == 0 and never.ci95[0] == 0.0 and 0.2 < never.ci95[1] < 0.35
 
 
+class SilentWalk(Walk):
+    """Walk whose info has no success key (as MirNavEnv had before it adopted ``is_success``)."""
+
+    def step(self, action):
+        obs, reward, terminated, truncated, _ = super().step(action)
+        return obs, reward, terminated, truncated, {}
+
+
+class NeverEnds(Walk):
+    """Walk with neither a goal nor a time limit."""
+
+    def step(self, action):
+        obs, reward, _, _, info = super().step(action)
+        return obs, reward, False, False, info
+
+
+def test_evaluate_success_fails_loudly_on_a_missing_success_key():
+    with pytest.raises(ValueError, match="no 'is_success' key"):
+        rl_sb3.evaluate_success(lambda obs: np.array([1.0]), SilentWalk, n_episodes=2)
+
+
+def test_evaluate_success_counts_time_limits_and_capped_episodes_apart():
+    stay = lambda obs: np.array([1.0 if obs[0] < 1 else -1.0])  # noqa: E731 - oscillates, never ends
+    limited = rl_sb3.evaluate_success(stay, Walk, n_episodes=4)
+    assert (limited.successes, limited.truncated, limited.cut) == (0, 4, 0)
+    capped = rl_sb3.evaluate_success(stay, NeverEnds, n_episodes=3, max_steps=20)
+    assert (capped.successes, capped.truncated, capped.cut) == (0, 0, 3)
+    right = rl_sb3.evaluate_success(lambda obs: np.array([1.0]), Walk, n_episodes=2)
+    assert (right.successes, right.truncated, right.cut) == (2, 0, 0)
+
+
+def test_td3_trains_and_evaluates_on_a_learned_reward():
+    venv = rl_sb3.learned_reward_env(Walk, CountingReward(), n_envs=1, seed=0, absorbing_gamma=0.9)
+    model = rl_sb3.train("TD3", venv, 200, seed=0, learning_starts=50, buffer_size=500, batch_size=32,
+                         policy_kwargs={"net_arch": [16, 16]})
+    assert model.num_timesteps >= 200 and model.replay_buffer.size() > 0
+    rate = rl_sb3.evaluate_success(model, Walk, n_episodes=2)
+    assert rate == rl_sb3.evaluate_success(model, Walk, n_episodes=2)  # deterministic actions, seeded episodes
+    assert rate.n == 2 and rate.cut == 0  # Walk always ends (goal, failure or its time limit)
+
+
 class RandomStartWalk(Walk):
     """Walk starting at -2 or +2, drawn from the env's seeded rng."""
 
@@ -168,8 +209,9 @@ def test_train_runs_ppo_seeded_and_restores_torch_threads():
     obs = np.array([[0.0, 1.0], [2.0, 1.0]], np.float32)
     np.testing.assert_array_equal(models[0].predict(obs, deterministic=True)[0],
                                   models[1].predict(obs, deterministic=True)[0])
-    rate = rl_sb3.evaluate_success(models[0], Walk, n_episodes=3)
-    assert 0 <= rate.successes <= 3
+    # the two identically seeded models behave identically on identically seeded episodes
+    rates = [rl_sb3.evaluate_success(m, Walk, n_episodes=3, seed=5) for m in models]
+    assert rates[0] == rates[1] and rates[0].n == 3
 
 
 def test_train_validates_arguments():

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from peg_utils.rl import tabular as rl
 from peg_utils.experiments.grid.env import GridWorldEnv
+from peg_utils.rl import tabular as rl
 
 
 def goal_mask(env):

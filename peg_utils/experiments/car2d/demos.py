@@ -23,8 +23,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from peg_utils.repro import ROOT, refuse_overwrite
+
 from . import env as car2d
-from peg_utils.repro import ROOT
 
 DEMO_DIR = ROOT / "data" / "demos" / "car2d"
 COLUMNS = (*car2d.STATE_NAMES, "psi", "a_pedal", "a_gear", "a_steer", "d_obs", "d_goal")
@@ -128,8 +129,7 @@ def save(demos: list[pd.DataFrame], out: Path, styles=STYLES, force: bool = Fals
 
     out = Path(out)
     existing = sorted(out.glob("demo_*.csv"))
-    if existing and not force:
-        raise FileExistsError(f"{out} already holds {len(existing)} demonstrations; pass --force to overwrite")
+    refuse_overwrite(existing, force)
     out.mkdir(parents=True, exist_ok=True)
     for stale in existing:
         stale.unlink()

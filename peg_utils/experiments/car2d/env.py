@@ -23,6 +23,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from peg_utils.experiments.shared import wrap_angle
+
 #: Workspace = lane: (x_min, x_max, y_min, y_max), the paper's Box(30, 25).
 WORKSPACE = (0.0, 30.0, 0.0, 25.0)
 #: Start pose (x, y, theta) of the ego car, at rest.
@@ -166,7 +168,7 @@ class Car2DEnv(gym.Env):
         x, y, theta, v, psi = self._pose
         noise = self.np_random.normal(0.0, self.noise_std, size=2) if self.noise_std > 0 else np.zeros(2)
         rates = np.array([v * np.cos(theta) + noise[0], v * np.sin(theta) + noise[1], v * np.tan(psi), u1 * u2])
-        theta = np.arctan2(np.sin(theta + DT * rates[2]), np.cos(theta + DT * rates[2]))
+        theta = wrap_angle(theta + DT * rates[2])
         self._pose = np.array([x + DT * rates[0], y + DT * rates[1], theta,
                                np.clip(v + DT * rates[3], V_MIN, V_MAX),
                                np.clip(psi + DT * u3, -PSI_MAX, PSI_MAX)])

@@ -18,12 +18,17 @@ tanh-normalised with one common scale of 1.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
-from . import env as car2d
+from peg_utils.peglearn import PerformanceGraph
+from peg_utils.repro import select_config
+from peg_utils.rewards import LfDSTLRewards, lfdstl_continuous
 from peg_utils.stl import Spec, normalize, score_matrix
+
+from . import env as car2d
 
 V_REF = 0.75 * car2d.V_MAX
 #: Deadline of phi4 (s): full throttle from rest to V_REF, then V_REF along the shortest safe path.
@@ -33,7 +38,7 @@ T_FAST = round(math.ceil(round((car2d.safe_path_length() / V_REF + V_REF / (2 * 
 SPECS = (
     Spec("phi1", f"eventually(d_goal < {car2d.GOAL_TOL})", ("d_goal",), "reach the goal"),
     Spec("phi2", f"always(d_obs >= {car2d.D_SAFE})", ("d_obs",), "avoid the parked car (d_obs >= 3)"),
-    Spec("phi3", "always((x >= {0}) and (x <= {1}) and (y >= {2}) and (y <= {3}))".format(*car2d.WORKSPACE),
+    Spec("phi3", "always((x >= {}) and (x <= {}) and (y >= {}) and (y <= {}))".format(*car2d.WORKSPACE),
          ("x", "y"), "stay in the workspace Box(30, 25)"),
     Spec("phi4", f"eventually[0:{T_FAST}](d_goal < {car2d.GOAL_TOL})", ("d_goal",),
          f"reach the goal within {T_FAST} s"),
@@ -49,9 +54,13 @@ def score_demos(demos, names=None) -> tuple[pd.DataFrame, pd.DataFrame]:
 
 #: Sec. 4.1, Fig. "Results for the 2-D autonomous driving simulator" (a): the paper's learned DAG.
 PAPER_EDGES = (("phi1", "phi2"), ("phi1", "phi3"), ("phi1", "phi4"), ("phi2", "phi4"), ("phi3", "phi4"))
+PAPER_GRAPH = PerformanceGraph.from_edges(SPEC_NAMES, PAPER_EDGES)
 #: The LfD-STL user DAG: hard specs first (App.: the goal "depends on" obstacle and workspace), then
 #: the goal, then reaching it fast.
 USER_EDGES = (("phi2", "phi1"), ("phi3", "phi1"), ("phi1", "phi4"))
+USER_GRAPH = PerformanceGraph.from_edges(SPEC_NAMES, USER_EDGES)
+#: Hidden widths of the reward MLP: two ReLU layers of 200 neurons (paper, App. "2D Driving Simulator").
+REWARD_HIDDEN = (200, 200)
 #: Alg. 1/2 threshold on the tanh-normalised scores, fixed before looking at the data: 5% of the
 #: (-1, 1) range; the paper gives no value for this domain (its DAG leaves phi2, phi3 unordered,
 #: which at eps = 0 would need exactly equal means).
@@ -59,29 +68,33 @@ EPS = 0.1
 #: Values of the non-positional state dims in the reward maps: heading along the lane, the good
 #: demonstrations' typical speed, so x' = v and the other rates 0.
 MAP_FIXED = {"theta": 0.0, "v": 2.5, "xdot": 2.5, "ydot": 0.0, "thetadot": 0.0, "vdot": 0.0}
-#: Per-budget sizes: reward-MLP epochs cap, PPO steps, evaluation episodes.
-BUDGETS = {"fast": {"max_epochs": 15, "timesteps": 8_192, "episodes": 20},
-           "full": {"max_epochs": 200, "timesteps": 300_000, "episodes": 100}}
 #: PPO settings (sb3 defaults otherwise); terminal states are absorbing (see `peg_utils.rl.sb3`).
 PPO_KWARGS = {"n_steps": 256, "batch_size": 256, "gamma": 0.99}
 N_ENVS = 4
 
 
-def adjacency(edges, specs=SPEC_NAMES) -> np.ndarray:
-    """(n, n) 0/1 adjacency of a DAG given as (u, v) pairs over ``specs``."""
-    index = {s: i for i, s in enumerate(specs)}
-    A = np.zeros((len(specs), len(specs)))
-    for u, v in edges:
-        if u not in index or v not in index:
-            raise ValueError(f"edge ({u}, {v}) names a spec not in {list(specs)}")
-        A[index[u], index[v]] = 1.0
-    return A
+@dataclass(frozen=True)
+class Config:
+    """Everything notebook 02 sets: the budget's sizes and the fixed settings, recorded in metrics.json."""
+
+    max_epochs: int                 # cap on the reward MLP's epochs (early stopping decides below it)
+    timesteps: int                  # PPO env steps per reward
+    episodes: int                   # evaluation episodes per policy
+    eps: float = EPS
+    tanh_scale: float = 1.0
+    t_fast: float = T_FAST
+    reward_hidden: tuple = REWARD_HIDDEN
+    ppo: dict = field(default_factory=lambda: dict(PPO_KWARGS))
+    n_envs: int = N_ENVS
 
 
-def compare_edges(edges, reference) -> dict:
-    """Edges of ``edges`` also in ``reference`` (matched), only in ``edges`` (extra), only in ``reference``."""
-    ours, ref = {tuple(e[:2]) for e in edges}, {tuple(e[:2]) for e in reference}
-    return {"matched": sorted(ours & ref), "extra": sorted(ours - ref), "missing": sorted(ref - ours)}
+CONFIGS = {"fast": Config(max_epochs=15, timesteps=8_192, episodes=20),
+           "full": Config(max_epochs=200, timesteps=300_000, episodes=100)}
+
+
+def config(budget: str | None = None) -> Config:
+    """The configuration of a budget ("fast" or "full"; default the current PEG_BUDGET)."""
+    return select_config(CONFIGS, budget)
 
 
 def demo_state_arrays(demos) -> list[np.ndarray]:
@@ -89,23 +102,11 @@ def demo_state_arrays(demos) -> list[np.ndarray]:
     return [d[list(car2d.STATE_NAMES)].to_numpy(dtype=float) for d in demos]
 
 
-def infer_dag_rewards(demos, Z, dag_adjacency, seed: int = 0, **fit_kwargs) -> dict:
-    """LfD-STL reward inference for one DAG (rewards.py rule; k = 20, sigma = 0.03, MLP 2 x 200).
-
-    Returns a dict with the eq. 2 ``weights``, the demo scores ``r``, the ``model`` and the wall
-    time ``seconds`` of scoring plus inference.
-    """
-    from time import perf_counter
-
-    from peg_utils.peglearn import dag_weights
-    from peg_utils.rewards import demo_scores, infer_rewards
-
-    start = perf_counter()
-    weights = dag_weights(dag_adjacency)
-    r = demo_scores(Z, weights)
-    model = infer_rewards(demo_state_arrays(demos), r, car2d.STATE_LOW, car2d.STATE_HIGH, k=20, sigma=0.03,
-                          hidden=(200, 200), seed=seed, **fit_kwargs)
-    return {"weights": weights, "r": r, "model": model, "seconds": perf_counter() - start}
+def infer_dag_rewards(demos, Z, graph: PerformanceGraph, seed: int = 0, **fit_kwargs) -> LfDSTLRewards:
+    """LfD-STL rewards for one DAG: `rewards.lfdstl_continuous` over the (L, 8) demo states,
+    scaled by the env's state bounds, with the MLP `REWARD_HIDDEN`."""
+    return lfdstl_continuous(graph, Z, demo_state_arrays(demos), car2d.STATE_LOW, car2d.STATE_HIGH,
+                             hidden=REWARD_HIDDEN, seed=seed, **fit_kwargs)
 
 
 def map_states(nx: int = 121, ny: int = 101, fixed=MAP_FIXED) -> tuple[np.ndarray, tuple]:
@@ -135,13 +136,20 @@ def rank_correlation(a, b) -> float:
     return float(spearmanr(a, b).statistic)
 
 
-def train_policy(reward_fn, timesteps: int, seed: int = 0, desc: str = "PPO"):
-    """PPO on `Car2DEnv` with the learned reward (terminal states absorbing, gamma 0.99)."""
-    from peg_utils.rl.sb3 import learned_reward_env, train
+def learned_env(reward_fn, seed: int = 0):
+    """`N_ENVS` copies of `Car2DEnv` paying the learned reward; every termination (goal, collision,
+    leaving the workspace) is absorbing at PPO's gamma, a time-limit truncation is not."""
+    from peg_utils.rl.sb3 import learned_reward_env
 
-    venv = learned_reward_env(car2d.Car2DEnv, reward_fn, n_envs=N_ENVS, seed=seed,
+    return learned_reward_env(car2d.Car2DEnv, reward_fn, n_envs=N_ENVS, seed=seed,
                               absorbing_gamma=PPO_KWARGS["gamma"])
-    return train("PPO", venv, timesteps, seed=seed, desc=desc, **PPO_KWARGS)
+
+
+def train_policy(reward_fn, timesteps: int, seed: int = 0, desc: str = "PPO"):
+    """PPO on `learned_env` (sb3 defaults but `PPO_KWARGS`)."""
+    from peg_utils.rl.sb3 import train
+
+    return train("PPO", learned_env(reward_fn, seed), timesteps, seed=seed, desc=desc, **PPO_KWARGS)
 
 
 def rollout(policy, seed: int) -> pd.DataFrame:

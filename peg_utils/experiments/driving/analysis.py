@@ -28,6 +28,7 @@ from scipy import stats
 from statsmodels.stats.anova import anova_lm
 
 from peg_utils.baselines import hamming, random_levels
+
 from .survey import PRIORITY_COLUMNS, SPECS
 
 AGENTS = ("PH", "KH", "RH")

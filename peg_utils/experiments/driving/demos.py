@@ -27,10 +27,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .env import (DT, SIGNALS, SPEED_LIMIT, VEHICLE_LENGTH, WHEELBASE, HighwayEnv, Vehicle,
-                           lane_centre)
-from peg_utils.repro import ROOT
+from peg_utils.repro import ROOT, refuse_overwrite
 from peg_utils.stl import Spec, normalize, score_matrix
+
+from .env import DT, SIGNALS, SPEED_LIMIT, VEHICLE_LENGTH, WHEELBASE, HighwayEnv, Vehicle, lane_centre
 
 DEFAULT_DIR = ROOT / "data" / "demos" / "driving"
 DEFAULT_SEED = 2022
@@ -163,10 +163,7 @@ def save(meta: pd.DataFrame, demos, out: Path, force: bool = False) -> list[Path
     """
     out = Path(out)
     paths = [out / f"{d}.npz" for d in meta["demo_id"]] + [out / "index.csv"]
-    existing = [p for p in paths if p.exists()]
-    if existing and not force:
-        raise FileExistsError(f"{existing[0]} exists ({len(existing)} files would be overwritten); "
-                              "pass --force to regenerate")
+    refuse_overwrite(paths, force, "pass --force to regenerate")
     out.mkdir(parents=True, exist_ok=True)
     for path, demo in zip(paths, demos):
         np.savez_compressed(path, **{c: demo[c].to_numpy(dtype=float) for c in COLUMNS})

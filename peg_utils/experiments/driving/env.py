@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
+from peg_utils.experiments.shared import wrap_angle
+
 DT = 0.1                      # s, 10 Hz
 LANE_WIDTH = 3.66             # m, a US highway lane (12 ft; paper App. "CARLA-AMT Survey")
 VEHICLE_LENGTH = 4.5          # m, every vehicle
@@ -71,11 +73,6 @@ def lane_centre(lane, lane_width: float = LANE_WIDTH):
 def lane_of(y, n_lanes: int, lane_width: float = LANE_WIDTH):
     """Index of the lane containing lateral position(s) y, clipped to the road's lanes."""
     return np.clip(np.floor(np.asarray(y) / lane_width), 0, n_lanes - 1).astype(int)
-
-
-def wrap_angle(a):
-    """Wrap angle(s) to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - np.asarray(a), 2 * np.pi)
 
 
 def lead_vehicle(ego_x: float, ego_y: float, others_x, others_lane, n_lanes: int,

@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from peg_utils.peglearn import rank_levels
+from peg_utils.repro import refuse_overwrite
 
 SPECS = ("phi1", "phi2", "phi3")
 SPEC_QUESTIONS = {"phi1": "the driver stays close to the lane centre",
@@ -140,8 +141,7 @@ def load_survey(source, correct_answer: str = ATTENTION_ANSWER, drop_failed: boo
 def save_survey(df: pd.DataFrame, path, overwrite: bool = False) -> Path:
     """Validate and write a survey as CSV in `COLUMNS` order; refuses to overwrite unless asked."""
     path = Path(path)
-    if path.exists() and not overwrite:
-        raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
+    refuse_overwrite([path], overwrite, "pass overwrite=True to replace it")
     path.parent.mkdir(parents=True, exist_ok=True)
     validate_survey(df)[list(COLUMNS)].to_csv(path, index=False)
     return path

@@ -31,9 +31,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .env import N_ACTIONS, GridWorldEnv, bfs_distances
-from peg_utils.repro import ROOT
+from peg_utils.repro import ROOT, refuse_overwrite
 from peg_utils.stl import Spec, score_matrix
+
+from .env import N_ACTIONS, GridWorldEnv, bfs_distances
 
 DATA_DIR = ROOT / "data" / "demos" / "grid"
 SPEC_NAMES = ("phi1", "phi2", "phi3")
@@ -161,8 +162,7 @@ def path(size: int, p: float, root: Path | None = None) -> Path:
 def save(demos: GridDemos, file: Path, force: bool = False) -> Path:
     """Write demonstrations to ``file`` (npz); refuses to overwrite unless ``force``."""
     file = Path(file)
-    if file.exists() and not force:
-        raise FileExistsError(f"{file} exists; pass --force (force=True) to overwrite it")
+    refuse_overwrite([file], force, "pass --force (force=True) to overwrite it")
     file.parent.mkdir(parents=True, exist_ok=True)
     env = demos.env
     offsets = np.cumsum([0] + [len(s) for s in demos.states])
@@ -205,10 +205,10 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=DATA_DIR, help=f"output folder (default {DATA_DIR})")
     args = parser.parse_args(argv)
     todo = [(n, p, k, path(n, p, args.out)) for n, p, k in configs()]
-    existing = [str(f) for *_, f in todo if f.exists()]
-    if existing and not args.force:
-        print(f"refusing to overwrite {len(existing)} existing file(s), e.g. {existing[0]}; use --force",
-              file=sys.stderr)
+    try:
+        refuse_overwrite([f for *_, f in todo], args.force)
+    except FileExistsError as err:
+        print(f"error: {err}", file=sys.stderr)
         return 1
     for n, p, k, file in todo:
         start = time.perf_counter()

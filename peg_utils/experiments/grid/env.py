@@ -187,7 +187,7 @@ class GridWorldEnv(gym.Env):
         at_goal = self.state == self.goal
         terminated = bool(self.terminal[self.state])
         truncated = not terminated and self.t >= self.horizon
-        info = {"slipped": bool(slipped), "move": move, "success": at_goal}
+        info = {"slipped": bool(slipped), "move": move, "is_success": at_goal}
         return self.state, float(at_goal), terminated, truncated, info
 
     def render(self):

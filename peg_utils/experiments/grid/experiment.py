@@ -1,11 +1,11 @@
 """The grid-world experiment of notebook 01 (paper Sec. 4.1, App. "Discrete-World").
 
-Per grid and method: demonstrations -> rewards -> Double Q-learning (`peg_utils.rl`) -> success
+Per grid and method: demonstrations -> rewards -> Double Q-learning (`peg_utils.rl.tabular`) -> success
 over 100 seeded trials, for several training seeds. Rewards come from
 
 * ``peglearn``: tanh-normalised STL robustness Z -> learned DAG (`learn_graph`) -> eq. 2 weights
-  -> demo scores r = Z w / sum w -> tabular state rewards (`peg_utils.rewards`, LfD-STL);
-* ``manual``: the same with the user's DAG phi1 -> phi2 -> phi3, phi1 -> phi3 (`USER_DAG`);
+  -> demo scores r = Z w / sum w -> tabular state rewards (`rewards.lfdstl_tabular`, LfD-STL);
+* ``manual``: the same with the user's DAG phi1 -> phi2 -> phi3, phi1 -> phi3 (`USER_EDGES`);
 * ``maxent`` / ``mce``: tabular MaxEnt / MCE IRL on the same demonstrations (`peg_utils.baselines`),
   discounted with the learner's gamma.
 
@@ -21,31 +21,47 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from peg_utils.rl import tabular as rl
 from peg_utils.baselines import irl
-from .demos import SPEC_NAMES, GridDemos, scores
-from peg_utils.peglearn import PerformanceGraph, dag_weights, learn_graph
-from peg_utils.rewards import demo_scores, tabular_rewards
+from peg_utils.peglearn import PerformanceGraph, learn_graph
+from peg_utils.repro import select_config
+from peg_utils.rewards import lfdstl_tabular
+from peg_utils.rl import tabular as rl
 from peg_utils.stl import normalize
+
+from .demos import SPEC_NAMES, GridDemos, scores
 
 METHODS = ("peglearn", "manual", "maxent", "mce")
 #: Threshold of Alg. 1/2 on tanh-normalised robustness, and the tanh scale in cells (see notebook).
 EPS, TANH_SCALE = 0.1, 1.0
 #: User-defined DAG of the paper: phi1 -> phi2 -> phi3 and phi1 -> phi3 (edge i -> j: i more important).
-USER_DAG = np.array([[0, 1, 1], [0, 0, 1], [0, 0, 0]], dtype=float)
+USER_EDGES = (("phi1", "phi2"), ("phi1", "phi3"), ("phi2", "phi3"))
 #: Double Q-learning (paper: gamma 0.8, alpha 0.1, decaying epsilon-greedy) and evaluation settings.
 GAMMA, ALPHA, TRIALS = 0.8, 0.1, 100
-BUDGETS = {
-    "fast": {"seeds": 2, "episodes": {5: 1500, 8: 4000, 15: 12000}, "irl_iterations": 100},
-    "full": {"seeds": 10, "episodes": {5: 3000, 8: 8000, 15: 30000}, "irl_iterations": 200},
+
+
+@dataclass(frozen=True)
+class Config:
+    """Everything notebook 01 sets: the budget's sizes and the fixed settings, recorded in metrics.json."""
+
+    seeds: int                      # Double-Q training seeds per (grid, method)
+    episodes: dict                  # Double-Q episodes per grid size
+    irl_iterations: int             # gradient steps of MaxEnt / MCE IRL
+    eps: float = EPS
+    tanh_scale: float = TANH_SCALE
+    gamma: float = GAMMA
+    alpha: float = ALPHA
+    trials: int = TRIALS
+
+
+CONFIGS = {
+    "fast": Config(seeds=2, episodes={5: 1500, 8: 4000, 15: 12000}, irl_iterations=100),
+    "full": Config(seeds=10, episodes={5: 3000, 8: 8000, 15: 30000}, irl_iterations=200),
 }
 
 
-def settings(budget: str) -> dict:
-    """Seeds, Double-Q episodes per grid size and IRL iterations of a budget ("fast" or "full")."""
-    if budget not in BUDGETS:
-        raise ValueError(f"budget must be one of {tuple(BUDGETS)}, got {budget!r}")
-    return BUDGETS[budget]
+def config(budget: str | None = None) -> Config:
+    """The configuration of a budget ("fast" or "full"; default the current PEG_BUDGET)."""
+    return select_config(CONFIGS, budget)
 
 
 @dataclass
@@ -62,8 +78,8 @@ class Rewards:
 
 
 def user_graph() -> PerformanceGraph:
-    """The user's DAG as a PerformanceGraph (no mean graph: it was not learned)."""
-    return PerformanceGraph(SPEC_NAMES, 0.0, np.zeros_like(USER_DAG), USER_DAG.copy())
+    """The user's DAG (`USER_EDGES`) as a PerformanceGraph."""
+    return PerformanceGraph.from_edges(SPEC_NAMES, USER_EDGES)
 
 
 def lfdstl_rewards(demos: GridDemos, method: str, eps: float = EPS, scale: float = TANH_SCALE) -> Rewards:
@@ -72,10 +88,8 @@ def lfdstl_rewards(demos: GridDemos, method: str, eps: float = EPS, scale: float
     start = time.perf_counter()
     Z = normalize(scores(demos.env, demos.states), "tanh", scale)
     graph = learn_graph(Z, eps) if method == "peglearn" else user_graph()
-    w = dag_weights(graph.adjacency)
-    r = demo_scores(Z, w)
-    values = tabular_rewards(demos.states, r, demos.env.n_states)
-    return Rewards(method, values, time.perf_counter() - start, graph, w, r)
+    res = lfdstl_tabular(graph, Z, demos.states, demos.env.n_states)
+    return Rewards(method, res.reward, time.perf_counter() - start, graph, res.weights, res.demo_scores)
 
 
 def irl_rewards(demos: GridDemos, method: str, iterations: int = 200, discount: float = GAMMA) -> Rewards:

@@ -8,13 +8,16 @@ A trial is a demonstration and the six GRS elements are its scores, so a group's
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
 import pandas as pd
 
+from peg_utils.peglearn import PerformanceGraph, compare_edges, learn_graph, local_graph, reduce_graph
+from peg_utils.repro import select_config
+
 from .data import CRITERIA, SKILLS
-from peg_utils.peglearn import PerformanceGraph, learn_graph, local_graph, reduce_graph
 
 #: The groups of the paper's figure: each self-proclaimed level, then all surgeons together.
 GROUPS = (*SKILLS, "all")
@@ -25,6 +28,23 @@ GROUPS = (*SKILLS, "all")
 #: alike (any eps <= 1/39 gives identical graphs); a larger eps would drop one-vote differences
 #: in big groups but not in small ones. The bootstrap, not eps, then says which edges to trust.
 EPS = 0.0
+
+
+@dataclass(frozen=True)
+class Config:
+    """Everything notebook 05 sets, recorded in metrics.json."""
+
+    n_boot: int                     # trial-bootstrap resamples per graph
+    seed: int = 2024                # seed of the bootstrap
+    eps: float = EPS
+
+
+CONFIGS = {"fast": Config(n_boot=1_000), "full": Config(n_boot=10_000)}
+
+
+def config(budget: str | None = None) -> Config:
+    """The configuration of a budget ("fast" or "full"; default the current PEG_BUDGET)."""
+    return select_config(CONFIGS, budget)
 
 
 def level_groups(df: pd.DataFrame) -> dict[str, pd.DataFrame]:
@@ -51,34 +71,6 @@ def mean_table(df: pd.DataFrame) -> pd.DataFrame:
     table = pd.DataFrame.from_dict(rows, orient="index")
     table["n"] = table["n"].astype(int)
     return table
-
-
-def edge_set(graph) -> set[tuple[str, str]]:
-    """Directed edges (u, v) of a PerformanceGraph, a networkx DiGraph or an iterable of pairs."""
-    if isinstance(graph, PerformanceGraph):
-        return {(u, v) for u, v, _ in graph.edges()}
-    if isinstance(graph, nx.DiGraph):
-        return set(graph.edges())
-    return {(str(u), str(v)) for u, v in graph}
-
-
-def compare_edges(learned, reference) -> dict:
-    """Compare a learned edge set with a reference one.
-
-    matched: same edge, same direction; reversed: a reference edge learned the other way;
-    missing: a reference pair with no edge either way; extra: a learned pair absent from the
-    reference either way. So reference = matched + reversed + missing edges and learned =
-    matched + reversed + extra.
-    """
-    got, ref = edge_set(learned), edge_set(reference)
-    matched = got & ref
-    reversed_ = {(u, v) for u, v in ref if (v, u) in got}
-    missing = ref - matched - reversed_
-    extra = {(u, v) for u, v in got if (u, v) not in ref and (v, u) not in ref}
-    lists = {"matched": matched, "reversed": reversed_, "missing": missing, "extra": extra}
-    return {"reference_edges": len(ref), "learned_edges": len(got),
-            **{k: len(v) for k, v in lists.items()},
-            **{f"{k}_list": sorted(v) for k, v in lists.items()}}
 
 
 def comparison_table(learned: Mapping, reference: Mapping) -> pd.DataFrame:

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from peg_utils.repro import refuse_overwrite
+
 TASKS = ("Knot_Tying", "Needle_Passing", "Suturing")
 CRITERIA = ("TR", "SNH", "TM", "FO", "P", "Q")
 SKILLS = {"E": "expert (>100 h)", "I": "intermediate (10-100 h)", "N": "novice (<10 h)"}
@@ -165,8 +167,7 @@ def format_meta_file(df: pd.DataFrame, header: str | None = None) -> str:
 def write_meta_file(df: pd.DataFrame, path, header: str | None = None, overwrite: bool = False) -> Path:
     """Write `format_meta_file(df, header)` to ``path``; refuses to replace a file unless overwrite."""
     path = Path(path)
-    if path.exists() and not overwrite:
-        raise ValueError(f"{path} exists; pass overwrite=True (or --force) to replace it")
+    refuse_overwrite([path], overwrite, "pass overwrite=True (or --force) to replace it")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_bytes(format_meta_file(df, header).encode("utf-8"))
     return path

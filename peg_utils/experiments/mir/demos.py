@@ -29,8 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
+from peg_utils.repro import ROOT, refuse_overwrite
+
 from .env import DT, MirNavEnv
-from peg_utils.repro import ROOT
 
 DEMO_DIR = ROOT / "data" / "demos" / "mir"
 TRAIN_SEED, ROLLOUT_SEED = 0, 10_000
@@ -121,9 +122,7 @@ def save(demos: list[dict], out: Path, meta: dict, force: bool = False) -> list[
     """Write ``demo_<k>.npz`` and ``demos.json`` under ``out``; refuse to overwrite without ``force``."""
     out = Path(out)
     existing = sorted(out.glob("demo_*.npz"))
-    if existing and not force:
-        raise FileExistsError(f"{out} already holds {len(existing)} demonstrations; "
-                              "pass --force to overwrite")
+    refuse_overwrite(existing, force)
     out.mkdir(parents=True, exist_ok=True)
     for stale in existing:
         stale.unlink()
@@ -175,8 +174,10 @@ def main(argv=None) -> int:
     parser.add_argument("--checkpoints", type=Path, default=None,
                         help="keep the checkpoints in this folder (default: a temporary folder, deleted)")
     args = parser.parse_args(argv)
-    if any(Path(args.out).glob("demo_*.npz")) and not args.force:
-        print(f"error: {args.out} already holds demonstrations; pass --force to overwrite", file=sys.stderr)
+    try:  # checked before the long training, again by `save`
+        refuse_overwrite(sorted(Path(args.out).glob("demo_*.npz")), args.force)
+    except FileExistsError as err:
+        print(f"error: {err}", file=sys.stderr)
         return 1
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="mir_ppo_") as tmp:

@@ -52,6 +52,8 @@ import gymnasium as gym
 import numpy as np
 import pybullet as pb
 
+from peg_utils.experiments.shared import wrap_angle
+
 DT = 0.1                                  # s, 10 Hz
 ROOM_HALF = (2.925, 3.925)                # m, wall centre lines
 WALL_THICKNESS, WALL_HEIGHT = 0.15, 0.5   # m
@@ -96,11 +98,6 @@ def lidar_geometry() -> tuple[np.ndarray, np.ndarray]:
     scanner = np.array(SCANNERS)[picked[:, 0]]
     beam_angle = -SCAN_FOV / 2 + picked[:, 1] * SCAN_FOV / (BEAMS_PER_SCAN - 1)
     return scanner[:, :2].copy(), wrap_angle(scanner[:, 2] + beam_angle)
-
-
-def wrap_angle(a):
-    """Wrap angle(s) to [-pi, pi) as robo-gym's ``normalize_angle_rad``."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
 def ramp(v0: float, command: float, max_acc: float, dt: float = DT) -> tuple[float, float]:
@@ -149,7 +146,7 @@ class MirNavEnv(gym.Env):
     ``obstacles`` (3 x (x, y, yaw); anywhere, so a cube parked outside the room is out of play);
     whatever is not given is drawn from the seeded generator (start and goal must lie inside the room).
     ``info``: ``x``, ``y``, ``yaw`` (robot pose), ``goal`` (2,), ``obstacles`` (3, 3), ``t`` (steps
-    taken), ``collision``, ``success`` (goal reached) and ``final_status`` ("collision", "success",
+    taken), ``collision``, ``is_success`` (goal reached) and ``final_status`` ("collision", "success",
     "max_steps_exceeded" or None); its arrays are fresh copies at every call.
     """
 
@@ -314,7 +311,7 @@ class MirNavEnv(gym.Env):
         """(distance, bearing in the robot frame) of the goal."""
         x, y, yaw = self.pose
         dx, dy = self._goal_xy[0] - x, self._goal_xy[1] - y
-        return math.hypot(dx, dy), (math.atan2(dy, dx) - yaw + math.pi) % (2 * math.pi) - math.pi
+        return math.hypot(dx, dy), float(wrap_angle(math.atan2(dy, dx) - yaw))
 
     def _observation(self):
         p, theta = self.goal_polar()
@@ -326,7 +323,7 @@ class MirNavEnv(gym.Env):
     def _info(self, collision, success, status):
         x, y, yaw = self.pose
         return {"x": x, "y": y, "yaw": yaw, "goal": self.goal.copy(), "obstacles": self.obstacles.copy(),
-                "t": self.t, "collision": collision, "success": success, "final_status": status}
+                "t": self.t, "collision": collision, "is_success": success, "final_status": status}
 
     # ---- dynamics ----------------------------------------------------------------------------------
     def step(self, action):
@@ -342,7 +339,7 @@ class MirNavEnv(gym.Env):
         chord = dist * (math.sin(turn / 2) / (turn / 2) if turn else 1.0)
         heading = yaw + turn / 2
         self.pose = (x + chord * math.cos(heading), y + chord * math.sin(heading),
-                     (yaw + turn + math.pi) % (2 * math.pi) - math.pi)
+                     float(wrap_angle(yaw + turn)))
         self._place(self._robot, *self.pose[:2], ROBOT_SIZE[2] / 2, self.pose[2])
         self.t += 1
 

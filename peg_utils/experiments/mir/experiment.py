@@ -32,29 +32,59 @@ reward is replaced by the learned reward of the state reached, terminal states a
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 import pandas as pd
 
+from peg_utils.peglearn import PerformanceGraph
+from peg_utils.repro import select_config
+from peg_utils.rewards import LfDSTLRewards, lfdstl_continuous
+from peg_utils.stl import Spec, normalize, score_matrix
+
 from . import env as mir_nav
 from .env import DT, MirNavEnv
-from peg_utils.peglearn import learn_graph
-from peg_utils.rewards import demo_scores, infer_rewards
-from peg_utils.stl import Spec, normalize, score_matrix
 
 SPEC_NAMES = ("phi_g", "phi_v", "phi_w", "phi_s", "phi_t")
 SCALES = {"phi_g": 0.2, "phi_v": 0.5, "phi_w": 0.7, "phi_s": 0.15, "phi_t": 0.2}
 #: Alg. 1/2 threshold on the tanh-normalised scores (as for the 2-D car; the paper gives none).
 EPS = 0.1
+#: Hidden widths of the reward MLP: two hidden layers of 512 nodes (paper, "Industrial Mobile Robot Navigation").
+REWARD_HIDDEN = (512, 512)
 GAMMA = 0.99
 PPO_ENVS, TD3_ENVS = 4, 5
 TD3_KWARGS = {"learning_rate": 5e-4, "batch_size": 256, "gamma": GAMMA, "n_steps": 5,
               "policy_kwargs": {"net_arch": [256, 256]}}
 ACTION_NOISE = 0.3
-#: Per-budget sizes: env steps per agent, reward-MLP epoch cap, test episodes, benchmark steps.
-BUDGETS = {"fast": {"ppo_steps": 4_096, "td3_steps": 1_000, "max_epochs": 2, "episodes": 10,
-                    "bench_steps": 3_000},
-           "full": {"ppo_steps": 800_000, "td3_steps": 300_000, "max_epochs": 15, "episodes": 100,
-                    "bench_steps": 20_000}}
+
+
+@dataclass(frozen=True)
+class Config:
+    """Everything notebook 03 sets: the budget's sizes and the fixed settings, recorded in metrics.json."""
+
+    ppo_steps: int                  # env steps per PPO agent
+    td3_steps: int                  # env steps per TD3 agent
+    max_epochs: int                 # cap on the reward MLP's epochs
+    episodes: int                   # test episodes per agent
+    bench_steps: int                # env steps of the speed benchmark
+    eps: float = EPS
+    scales: dict = field(default_factory=lambda: dict(SCALES))
+    reward_hidden: tuple = REWARD_HIDDEN
+    gamma: float = GAMMA
+    ppo_envs: int = PPO_ENVS
+    td3_envs: int = TD3_ENVS
+    td3: dict = field(default_factory=lambda: dict(TD3_KWARGS, action_noise=ACTION_NOISE))
+
+
+CONFIGS = {"fast": Config(ppo_steps=4_096, td3_steps=1_000, max_epochs=2, episodes=10, bench_steps=3_000),
+           "full": Config(ppo_steps=800_000, td3_steps=300_000, max_epochs=15, episodes=100, bench_steps=20_000)}
+
+
+def config(budget: str | None = None) -> Config:
+    """The configuration of a budget ("fast" or "full"; default the current PEG_BUDGET)."""
+    return select_config(CONFIGS, budget)
+
+
 #: Test layouts: seeds TEST_SEED .. TEST_SEED + 99 (the demos used 10_000 + k, training envs 0 + k).
 TEST_SEED = 50_000
 
@@ -112,19 +142,11 @@ def state_bounds() -> tuple[np.ndarray, np.ndarray]:
         env.close()
 
 
-def peglearn_reward(demos, Z, eps: float = EPS, seed: int = 0, **fit_kwargs) -> dict:
-    """Learned DAG, demo scores r and the reward MLP (2 x 512) over the 20-D state.
-
-    Returns ``{"graph", "r", "model", "seconds"}`` (seconds = reward inference: DAG, scores, MLP).
-    """
-    import time
-
-    start = time.perf_counter()
-    graph = learn_graph(Z, eps=eps)
-    r = demo_scores(Z, graph.weights)
-    model = infer_rewards([d["states"] for d in demos], r, *state_bounds(), hidden=(512, 512), seed=seed,
-                          **fit_kwargs)
-    return {"graph": graph, "r": r, "model": model, "seconds": time.perf_counter() - start}
+def peglearn_reward(demos, Z, graph: PerformanceGraph, seed: int = 0, **fit_kwargs) -> LfDSTLRewards:
+    """LfD-STL rewards for ``graph`` over the 20-D state (`rewards.lfdstl_continuous`), scaled by the
+    env's observation bounds, with the MLP `REWARD_HIDDEN`. ``seconds`` covers scores and the MLP."""
+    return lfdstl_continuous(graph, Z, [d["states"] for d in demos], *state_bounds(), hidden=REWARD_HIDDEN,
+                             seed=seed, **fit_kwargs)
 
 
 def make_venv(algo: str, reward_fn=None, seed: int = 0):
@@ -158,7 +180,7 @@ def evaluate(policy, n_episodes: int = 100, seed: int = TEST_SEED):
     """Success rate (goal reached) over seeded test layouts, deterministic actions, Wilson 95% CI."""
     from peg_utils.rl.sb3 import evaluate_success
 
-    return evaluate_success(policy, MirNavEnv, n_episodes=n_episodes, seed=seed, success_key="success")
+    return evaluate_success(policy, MirNavEnv, n_episodes=n_episodes, seed=seed)
 
 
 def map_layout(seed: int = TEST_SEED) -> dict:

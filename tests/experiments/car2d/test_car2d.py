@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from peg_utils.experiments.car2d import experiment as ce
 from peg_utils.experiments.car2d import demos as demos_car2d
 from peg_utils.experiments.car2d import env as car2d
-from peg_utils.peglearn import learn_graph
+from peg_utils.experiments.car2d import experiment as ce
+from peg_utils.peglearn import compare_edges, learn_graph
 
 
 def quiet_env(**kw):
@@ -186,30 +186,45 @@ def test_scores_match_the_committed_table_and_phi4_never_beats_phi1():
     assert (raw.loc[["bad_clip"], "phi2"] < 0).all() and (raw.loc[["bad_offroad"], "phi3"] < 0).all()
 
 
+def literal_alg12_edges(Z, eps):
+    """Alg. 1 + Alg. 2 transcribed loop by loop: an independent derivation of the learned edges."""
+    Z = np.asarray(Z, dtype=float)
+    m, n = Z.shape
+    G = np.zeros((n, n))
+    for row in Z:
+        for i in range(n):
+            for j in range(n):
+                d = row[i] - row[j]
+                if d > 0 and d >= eps - 1e-9:
+                    G[i, j] += d / m
+    net = np.maximum(G - G.T, 0.0)
+    return {(ce.SPEC_NAMES[i], ce.SPEC_NAMES[j]) for i, j in zip(*np.nonzero(net >= eps - 1e-9)) if net[i, j] > 0}
+
+
 def test_learned_dag_from_the_committed_demos():
+    """The DAG notebook 02 reports, derived again by the literal loop; and its comparison with the
+    paper's DAG: 3 edges matched (the three "phi4 last" edges), 2 reversed (phi2 and phi3 above
+    phi1), 1 extra (phi3 -> phi2, a pair the paper leaves unordered)."""
     demos = demos_car2d.load_demos()
     _, Z = ce.score_demos(demos)
     graph = learn_graph(Z, eps=ce.EPS)
-    assert sorted((u, v) for u, v, _ in graph.edges()) == [
-        ("phi1", "phi4"), ("phi2", "phi1"), ("phi2", "phi4"), ("phi3", "phi1"), ("phi3", "phi2"), ("phi3", "phi4")]
-    assert graph.weights.tolist() == [2, 3, 4, 1]
-    cmp = ce.compare_edges(graph.edges(), ce.PAPER_EDGES)
-    assert (len(cmp["matched"]), len(cmp["extra"]), len(cmp["missing"])) == (3, 3, 2)
+    assert graph.edge_set() == literal_alg12_edges(Z, ce.EPS)
+    assert {("phi1", "phi4"), ("phi2", "phi4"), ("phi3", "phi4")} <= graph.edge_set()  # phi4 <= phi1 always
+    cmp = compare_edges(graph, ce.PAPER_GRAPH)
+    assert (cmp["matched"], cmp["reversed"], cmp["missing"], cmp["extra"]) == (3, 2, 0, 1)
+    assert cmp["reversed_list"] == [("phi1", "phi2"), ("phi1", "phi3")] and cmp["extra_list"] == [("phi3", "phi2")]
 
 
-def test_adjacency_and_compare_edges():
-    A = ce.adjacency(ce.USER_EDGES)
-    assert A.sum() == 3 and A[1, 0] == A[2, 0] == A[0, 3] == 1
-    with pytest.raises(ValueError, match="phi9"):
-        ce.adjacency([("phi1", "phi9")])
-    cmp = ce.compare_edges([("a", "b", 0.5), ("b", "c", 0.1)], [("a", "b"), ("a", "c")])
-    assert cmp == {"matched": [("a", "b")], "extra": [("b", "c")], "missing": [("a", "c")]}
+def test_user_and_paper_graphs_are_the_stated_dags():
+    assert ce.USER_GRAPH.edge_set() == set(ce.USER_EDGES) and ce.PAPER_GRAPH.edge_set() == set(ce.PAPER_EDGES)
+    assert ce.USER_GRAPH.weights.tolist() == [2, 4, 4, 1]  # phi2, phi3 roots; phi1 below both; phi4 last
 
 
 def test_reward_map_grid_and_rank_correlation():
     S, extent = ce.map_states(nx=4, ny=3)
     assert S.shape == (12, 8) and extent == car2d.WORKSPACE
-    assert S[:, 0].reshape(3, 4)[0].tolist() == [0.0, 10.0, 20.0, 30.0] and S[:, 1].reshape(3, 4)[:, 0].tolist() == [0, 12.5, 25]
+    assert S[:, 0].reshape(3, 4)[0].tolist() == [0.0, 10.0, 20.0, 30.0]
+    assert S[:, 1].reshape(3, 4)[:, 0].tolist() == [0, 12.5, 25]
     np.testing.assert_array_equal(S[:, 3], ce.MAP_FIXED["v"])
     values, _ = ce.reward_map(lambda X: X[:, 0] + 2 * X[:, 1], nx=4, ny=3)
     assert values.shape == (3, 4) and values[2, 3] == 80.0

@@ -6,8 +6,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from peg_utils.experiments.driving import demos as dd
-from peg_utils.experiments.driving.env import (DT, LANE_WIDTH, NO_LEAD_GAP, SAFE_DISTANCE, SPEED_LIMIT, VEHICLE_LENGTH,
-                                    HighwayEnv, Vehicle, lane_centre, lane_of, lead_vehicle, wrap_angle)
+from peg_utils.experiments.driving.env import (
+    DT,
+    LANE_WIDTH,
+    NO_LEAD_GAP,
+    SAFE_DISTANCE,
+    SPEED_LIMIT,
+    VEHICLE_LENGTH,
+    HighwayEnv,
+    Vehicle,
+    lane_centre,
+    lane_of,
+    lead_vehicle,
+)
 from peg_utils.peglearn import learn_graph
 
 CENTRE = float(lane_centre(1))
@@ -33,7 +44,6 @@ def test_lane_signals_of_an_offset_and_turned_ego():
 
 def test_heading_error_is_wrapped():
     assert scene(ego=(0.0, CENTRE, 2 * np.pi - 0.05, 20.0)).signals()["heading_error"] == pytest.approx(-0.05)
-    assert wrap_angle(np.pi) == pytest.approx(np.pi) and wrap_angle(-np.pi) == pytest.approx(np.pi)
 
 
 @pytest.mark.parametrize("gap, flag", [(5.0, 1), (14.9, 1), (15.0, 0), (40.0, 0)])
@@ -164,16 +174,16 @@ def test_cli_refuses_to_overwrite(tmp_path):
 
 
 def test_committed_demos_realise_the_papers_graphs():
-    """Regression: 15 demos of ~30 s; per-batch graphs at eps = 0.1 equal the paper's Fig. (CARLA DAGs)."""
+    """The scripted drivers were designed so that each batch's graph at eps = 0.1 is the paper's
+    (Fig. "DAGs for the CARLA simulator experiment"): this pins that design on the committed demos,
+    and the robustness signs that produce it (phi3 = -1 in all of batch 3, phi2 < 0 in all of batch 2)."""
     meta, demos = dd.load()
     assert len(demos) == 15 and (meta["batch"].value_counts() == 5).all()
     assert all(27.0 <= len(d) * DT <= 33.0 for d in demos)
     Z = dd.scores(demos)
     edges = {b: {(u, v) for u, v, _ in learn_graph(Z[meta["batch"].to_numpy() == b], eps=0.1).edges()}
              for b in (1, 2, 3)}
-    assert edges == {1: {("phi2", "phi1"), ("phi3", "phi1"), ("phi2", "phi3")},
-                     2: {("phi2", "phi1"), ("phi3", "phi1"), ("phi3", "phi2")}, 3: set()}
-    assert edges == {b: set(e) for b, e in dd.PAPER_EDGES.items()}
+    assert edges == {b: set(e) for b, e in dd.PAPER_EDGES.items()}  # the reason: the paper's figure
     raw = dd.scores(demos, normalised=False)
     assert raw.loc[meta["batch"].to_numpy() == 3, "phi3"].eq(-1).all()
     assert (raw.loc[meta["batch"].to_numpy() == 2, "phi2"] < 0).all()

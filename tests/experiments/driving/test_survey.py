@@ -1,4 +1,4 @@
-"""Tests for peg_utils.experiments.driving.survey (schema, loader, simulated study) and peg_utils.experiments.driving.analysis."""
+"""Tests for the driving survey: schema, loader, simulated study (`survey`) and the analysis (`analysis`)."""
 
 from itertools import product
 
@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from peg_utils import baselines as bl
-from peg_utils.experiments.driving import survey as sv
 from peg_utils.experiments.driving import analysis as sa
+from peg_utils.experiments.driving import survey as sv
 from peg_utils.peglearn import dag_weights, learn_graph, local_graph, rank_levels
 from peg_utils.repro import ROOT
 

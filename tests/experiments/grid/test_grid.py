@@ -61,7 +61,7 @@ def test_terminal_states_and_truncation():
     env.reset(seed=0)
     env.state = 3 * 4 + 2  # left of the goal
     s, reward, terminated, truncated, info = env.step(2)
-    assert (s, reward, terminated, truncated, info["success"]) == (env.goal, 1.0, True, False, True)
+    assert (s, reward, terminated, truncated, info["is_success"]) == (env.goal, 1.0, True, False, True)
     env.reset()
     s, reward, terminated, truncated, _ = env.step(1)  # down to (1, 0)
     s, reward, terminated, truncated, _ = env.step(2)  # right into the obstacle (1, 1)

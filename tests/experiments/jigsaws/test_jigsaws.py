@@ -16,9 +16,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from peg_utils.experiments.jigsaws import data as J
 from peg_utils.experiments.jigsaws import analysis as A
-from peg_utils.peglearn import dag_weights, learn_graph
+from peg_utils.experiments.jigsaws import data as J
+from peg_utils.peglearn import compare_edges, dag_weights, learn_graph
 
 ROOT = Path(__file__).resolve().parents[3]
 REAL_DIR = ROOT.parent / "shared" / "jigsaws"
@@ -121,7 +121,7 @@ def test_format_then_load_round_trips(rows, task):
 def test_write_meta_file_refuses_to_overwrite(tmp_path):
     df = J.load_meta_file(write(tmp_path, GOOD))
     path = J.write_meta_file(df, tmp_path / "out" / "meta_file_Knot_Tying.txt")
-    with pytest.raises(ValueError, match="exists; pass overwrite=True"):
+    with pytest.raises(FileExistsError, match="exists; pass overwrite=True"):
         J.write_meta_file(df, path)
     J.write_meta_file(df, path, overwrite=True)
     pd.testing.assert_frame_equal(J.load_meta_file(path), df)
@@ -236,26 +236,14 @@ def test_eps_at_most_one_vote_equals_eps_zero_and_graphs_shrink_with_eps(m, seed
     g0 = learn_graph(Z, 0.0)
     means = Z.mean().to_numpy()
     np.testing.assert_allclose(g0.adjacency, np.maximum(means[:, None] - means[None, :], 0.0), atol=1e-12)
-    assert A.edge_set(learn_graph(Z, 1.0 / m)) == A.edge_set(g0)
-    previous = A.edge_set(g0)
+    assert learn_graph(Z, 1.0 / m).edge_set() == g0.edge_set()
+    previous = g0.edge_set()
     for eps in np.linspace(0.0, 1.0, 11):
-        edges = A.edge_set(learn_graph(Z, eps))
+        edges = learn_graph(Z, eps).edge_set()
         assert edges <= previous
         previous = edges
     counts = A.eps_sensitivity(Z, [0.0, 0.5, 1.0])
     assert counts.tolist() == [len(learn_graph(Z, e).edges()) for e in (0.0, 0.5, 1.0)]
-
-
-def test_compare_edges_counts():
-    ref = [("Q", "TR"), ("TR", "TM"), ("SNH", "TM"), ("Q", "FO")]
-    got = [("Q", "TR"), ("TM", "TR"), ("P", "TM")]
-    d = A.compare_edges(got, ref)
-    assert (d["matched"], d["reversed"], d["missing"], d["extra"]) == (1, 1, 2, 1)
-    assert d["reversed_list"] == [("TR", "TM")] and d["extra_list"] == [("P", "TM")]
-    assert d["matched"] + d["reversed"] + d["missing"] == d["reference_edges"]
-    assert d["matched"] + d["reversed"] + d["extra"] == d["learned_edges"]
-    t = A.comparison_table({"x": got, "y": ref}, {"x": ref, "y": ref})
-    assert t.loc["total", "matched"] == 1 + 4 and t.loc["y", "missing"] == 0
 
 
 @pytest.mark.parametrize("eps", [0.0, 0.1, 0.5, 1.5])
@@ -294,10 +282,10 @@ def test_bootstrap_summaries():
     assert 0.0 <= s["same_graph"] <= s["min_edge_freq"]
     table = A.edge_frequency_table(g, boot)
     assert len(table) == len(g.edges()) and table["freq"].is_monotonic_increasing
-    present = A.edges_present(boot, g.specs, A.edge_set(g))
+    present = A.edges_present(boot, g.specs, g.edge_set())
     assert present.tolist() == (boot & (g.adjacency > 0)).sum(axis=(1, 2)).tolist()
     fd = A.frequency_digraph(g, boot)
-    assert set(fd.edges()) == A.edge_set(g)
+    assert set(fd.edges()) == g.edge_set()
 
 
 def test_vote_graph_hasse_and_extremes():
@@ -305,8 +293,8 @@ def test_vote_graph_hasse_and_extremes():
     graphs = [learn_graph(pd.DataFrame([row], columns=specs)) for row in
               ([5, 4, 3, 2, 1, 1], [4, 5, 3, 2, 1, 1], [5, 4, 2, 3, 1, 1])]
     vote = A.vote_graph(graphs)
-    assert ("TR", "SNH") in A.edge_set(vote) and ("TM", "FO") in A.edge_set(vote)
-    assert ("P", "Q") not in A.edge_set(vote) and ("Q", "P") not in A.edge_set(vote)
+    assert ("TR", "SNH") in vote.edge_set() and ("TM", "FO") in vote.edge_set()
+    assert ("P", "Q") not in vote.edge_set() and ("Q", "P") not in vote.edge_set()
     g = learn_graph(likert(10, 8))
     h = A.hasse_diagram(g)
     np.testing.assert_array_equal(h.weights, g.weights)
@@ -361,5 +349,5 @@ def test_real_knot_tying_graphs_agree_with_the_paper():
     table = A.comparison_table(graphs, paper_edges())
     assert table.loc["total", "reference_edges"] == 58
     assert table.loc["total", "matched"] >= 56
-    assert A.compare_edges(graphs["E"], paper_edges()["E"])["reversed_list"] == [("SNH", "TR")]
-    assert A.compare_edges(graphs["all"], paper_edges()["all"])["extra_list"] == [("TR", "P")]
+    assert compare_edges(graphs["E"], paper_edges()["E"])["reversed_list"] == [("SNH", "TR")]
+    assert compare_edges(graphs["all"], paper_edges()["all"])["extra_list"] == [("TR", "P")]

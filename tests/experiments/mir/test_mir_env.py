@@ -216,7 +216,7 @@ def test_driving_into_a_wall_terminates_with_the_collision_reward(env):
         if terminated:
             break
     assert terminated and not truncated and reward == -200.0
-    assert info["collision"] and not info["success"] and info["final_status"] == "collision"
+    assert info["collision"] and not info["is_success"] and info["final_status"] == "collision"
     front_scanner_x = info["x"] + 0.4288
     assert 2.85 - front_scanner_x < mir_nav.COLLISION_RANGE <= 2.85 - (front_scanner_x - 0.05)
 
@@ -298,7 +298,7 @@ def test_reaching_the_goal_terminates_with_the_goal_reward(env):
         if terminated:
             break
     assert terminated and not truncated and reward == 100.0 and obs[0] < 0.2 <= rewards[-1][1] + obs[0]
-    assert info["success"] and not info["collision"] and info["final_status"] == "success"
+    assert info["is_success"] and not info["collision"] and info["final_status"] == "success"
     assert rewards[0][0] == pytest.approx(-0.30)  # no progress term on the first step (robo-gym)
     for r, progress in rewards[1:-1]:
         assert r == pytest.approx(50 * progress - 0.30, abs=1e-4)
@@ -312,7 +312,7 @@ def test_truncation_at_500_steps_is_not_termination(env):
     for t in range(1, 501):
         _, _, terminated, truncated, info = env.step(np.zeros(2, np.float32))
         assert not terminated and truncated is (t == 500) and info["t"] == t
-    assert info["final_status"] == "max_steps_exceeded" and not info["collision"] and not info["success"]
+    assert info["final_status"] == "max_steps_exceeded" and not info["collision"] and not info["is_success"]
 
 
 def test_short_horizon_and_termination_before_truncation():
@@ -381,7 +381,7 @@ def test_observations_stay_in_the_observation_space(env):
     rng = np.random.default_rng(0)
     env.action_space.seed(0)
     obs, info = env.reset(seed=0)
-    assert set(info) == {"x", "y", "yaw", "goal", "obstacles", "t", "collision", "success", "final_status"}
+    assert set(info) == {"x", "y", "yaw", "goal", "obstacles", "t", "collision", "is_success", "final_status"}
     for _ in range(3000):
         assert env.observation_space.contains(obs), obs
         obs, _, terminated, truncated, info = env.step(env.action_space.sample())
@@ -410,11 +410,15 @@ def test_bad_inputs_raise_value_error(env):
 
 def test_bench_measure_reports_rates():
     run_ = bench_mir.measure(steps=300, seed=0)
-    assert run_["steps"] == 300 and run_["steps_per_s"] > 0 and run_["cpu_steps_per_s"] > 0
+    assert run_["steps"] == 300
+    assert run_["steps_per_s"] == pytest.approx(300 / run_["wall_s"])
+    assert run_["cpu_steps_per_s"] == pytest.approx(300 / run_["cpu_s"])
+    assert run_["episodes"] == bench_mir.measure(steps=300, seed=0)["episodes"]  # seeded: same episodes
     with pytest.raises(ValueError, match="steps"):
         bench_mir.measure(steps=0)
 
 
 def test_bench_main_prints_and_returns_the_rate(capsys):
     rate = bench_mir.main(["--steps", "200", "--repeats", "1"])
-    assert rate > 0 and "env steps/s on one core" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert f"MirNavEnv: {rate:,.0f} env steps/s on one core" in out and "repeat 1: 200 steps" in out

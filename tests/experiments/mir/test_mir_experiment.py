@@ -86,7 +86,7 @@ def test_learned_reward_venv_batches_and_uses_terminal_observations():
     venv = LearnedRewardVecEnv(make_vec_env(lambda: MirNavEnv(max_steps=3), n_envs=2, seed=7), reward_fn,
                                absorbing_gamma=0.99)
     venv.reset()
-    for step in range(3):
+    for _step in range(3):
         obs, rewards, dones, infos = venv.step(np.zeros((2, 2), dtype=np.float32))
         assert calls[-1].shape == (2, 20)  # one batched call per step
         assert all("true_reward" in info for info in infos)
@@ -138,7 +138,6 @@ def test_demos_save_load_round_trip_and_no_overwrite(tmp_path):
     np.testing.assert_allclose(back["time"], np.arange(5) * DT, atol=1e-6)
 
 
-@pytest.mark.skipif(not (demos_mir.DEMO_DIR / "demos.json").exists(), reason="demos not generated")
 def test_committed_demos_schema():
     demos = demos_mir.load_demos()
     outcomes = [d["outcome"] for d in demos]

@@ -1,0 +1,90 @@
+"""The grid-world experiment (notebook 01): rewards by hand on a 3x3 grid, the seed protocol, the
+interval, and the configuration."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from peg_utils.experiments.grid import experiment as ge
+from peg_utils.experiments.grid.demos import GridDemos, scores
+from peg_utils.experiments.grid.env import GridWorldEnv
+
+T1 = np.tanh(1.0)
+
+
+@pytest.fixture
+def tiny():
+    """3x3, obstacle in the centre, no slips. Demo A goes round the top to the goal in 4 steps;
+    demo B walks into the obstacle. Robustness (cells): A = (0, 1, 1), B = (-1, -1, -1)."""
+    env = GridWorldEnv(3, 0.0, obstacles=[(1, 1)])
+    states = [np.array([0, 1, 2, 5, 8]), np.array([0, 3, 4])]
+    actions = [np.zeros(len(s) - 1, dtype=int) for s in states]
+    return GridDemos(env, states, actions, ["A", "B"], scores(env, states))
+
+
+def test_robustness_of_the_tiny_demos(tiny):
+    np.testing.assert_array_equal(tiny.Z.to_numpy(), [[0.0, 1.0, 1.0], [-1.0, -1.0, -1.0]])
+
+
+def test_peglearn_rewards_by_hand(tiny):
+    """tanh Z: A = (0, t, t), B = (-t, -t, -t) with t = tanh 1. Alg. 1 at eps = 0.1: only A has
+    edges, phi2 -> phi1 and phi3 -> phi1 (t each); the means (t/2) pass eps, so w = (1, 3, 3),
+    w_hat = w / 7, r_A = 6t/7, r_B = -t. Cell rewards: r_d (k+1) / L_d averaged over visits."""
+    res = ge.lfdstl_rewards(tiny, "peglearn")
+    assert res.graph.edge_set() == {("phi2", "phi1"), ("phi3", "phi1")}
+    assert res.weights.tolist() == [1, 3, 3]
+    rA, rB = 6 * T1 / 7, -T1
+    np.testing.assert_allclose(res.demo_scores, [rA, rB])
+    expected = np.zeros(9)
+    expected[[1, 2, 5, 8]] = rA * np.array([2, 3, 4, 5]) / 5
+    expected[[3, 4]] = rB * np.array([2, 3]) / 3
+    expected[0] = (rA / 5 + rB / 3) / 2
+    np.testing.assert_allclose(res.values, expected)
+
+
+def test_user_dag_rewards_by_hand(tiny):
+    """The user's DAG phi1 -> phi2 -> phi3 (+ phi1 -> phi3): w = (3, 2, 1), r_A = 3t/6, r_B = -t."""
+    res = ge.lfdstl_rewards(tiny, "manual")
+    assert res.weights.tolist() == [3, 2, 1]
+    np.testing.assert_allclose(res.demo_scores, [T1 / 2, -T1])
+    np.testing.assert_allclose(res.values[[8, 4]], [T1 / 2, -T1])
+
+
+def test_evaluate_trains_seeds_0_to_k_and_scores_each_on_its_own_evaluation_seed(monkeypatch, tiny):
+    calls = []
+
+    class Trained:
+        policy, train_seconds = np.zeros(9, dtype=int), 0.0
+
+    def fake_train(P, R, start, terminal, horizon, episodes, **kw):
+        calls.append(("train", kw["seed"], episodes, kw["gamma"], kw["alpha"]))
+        return Trained()
+
+    def fake_success(P, policy, start, goal, terminal, horizon, trials, seed):
+        calls.append(("eval", seed, trials))
+        return seed / 100_000
+
+    monkeypatch.setattr(ge.rl, "double_q_learning", fake_train)
+    monkeypatch.setattr(ge.rl, "success_rate", fake_success)
+    rows = ge.evaluate(tiny.env, np.zeros(9), seeds=3, episodes=7, trials=11)
+    assert calls == [("train", 0, 7, ge.GAMMA, ge.ALPHA), ("eval", 10_000, 11),
+                     ("train", 1, 7, ge.GAMMA, ge.ALPHA), ("eval", 10_001, 11),
+                     ("train", 2, 7, ge.GAMMA, ge.ALPHA), ("eval", 10_002, 11)]
+    assert [r["seed"] for r in rows] == [0, 1, 2] and rows[2]["success"] == 0.10002
+
+
+def test_mean_ci_is_the_t_interval_over_seeds_clipped_to_0_1():
+    x = [0.7, 0.8, 0.75, 0.9, 0.6]
+    mean, (lo, hi) = ge.mean_ci(x)
+    ref = stats.t.interval(0.95, len(x) - 1, loc=np.mean(x), scale=stats.sem(x))
+    assert mean == pytest.approx(np.mean(x)) and (lo, hi) == pytest.approx(ref)
+    assert ge.mean_ci([0.0, 1.0, 1.0])[1] == [0.0, 1.0]  # clipped on both sides
+    assert ge.mean_ci([0.4]) == (0.4, [0.4, 0.4])
+
+
+def test_summarize_groups_and_counts_seeds():
+    df = pd.DataFrame({"method": ["a", "a", "b", "b"], "success": [0.5, 0.7, 0.2, 0.2]})
+    out = ge.summarize(df, ["method"]).set_index("method")
+    assert out.loc["a", "success"] == pytest.approx(0.6) and out.loc["b", "seeds"] == 2
+    assert out.loc["b", "ci_lo"] == out.loc["b", "ci_hi"] == pytest.approx(0.2)

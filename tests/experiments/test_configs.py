@@ -1,0 +1,56 @@
+"""One configuration per experiment: both budgets carry the same keys, fast never exceeds full,
+and the resolved configuration goes into metrics.json."""
+
+import dataclasses
+import json
+from numbers import Number
+
+import pytest
+
+from peg_utils import repro
+from peg_utils.experiments.car2d import experiment as car2d
+from peg_utils.experiments.grid import experiment as grid
+from peg_utils.experiments.jigsaws import analysis as jigsaws
+from peg_utils.experiments.mir import experiment as mir
+
+EXPERIMENTS = {"grid": grid, "car2d": car2d, "mir": mir, "jigsaws": jigsaws}
+
+
+def at_most(fast, full, where):
+    """fast <= full for every number, recursively through dicts with the same keys."""
+    if isinstance(fast, dict):
+        assert fast.keys() == full.keys(), f"{where}: the budgets have different keys"
+        for k in fast:
+            at_most(fast[k], full[k], f"{where}.{k}")
+    elif isinstance(fast, Number) and not isinstance(fast, bool):
+        assert fast <= full, f"{where}: fast {fast} > full {full}"
+    else:
+        assert fast == full, f"{where}: a setting that is not a size must not change with the budget"
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_budgets_share_keys_and_fast_is_at_most_full(name):
+    configs = EXPERIMENTS[name].CONFIGS
+    assert set(configs) == set(repro.BUDGETS)
+    fast, full = (dataclasses.asdict(configs[b]) for b in ("fast", "full"))
+    at_most(fast, full, name)
+    assert fast != full, "the fast budget must be smaller somewhere"
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_config_follows_peg_budget_and_rejects_unknown(name, monkeypatch):
+    module = EXPERIMENTS[name]
+    monkeypatch.setenv("PEG_BUDGET", "fast")
+    assert module.config() is module.CONFIGS["fast"]
+    with pytest.raises(ValueError, match="budget must be one of"):
+        module.config("huge")
+
+
+def test_metrics_record_the_resolved_config(tmp_path, monkeypatch):
+    monkeypatch.setenv("PEG_RESULTS_DIR", str(tmp_path))
+    cfg = car2d.config("full")
+    path = repro.write_metrics("02_x", [{"key": "k", "label": "K", "paper": None, "reproduced": 1, "unit": ""}],
+                               config=cfg)
+    recorded = json.loads(path.read_text())["config"]
+    assert recorded["timesteps"] == 300_000 and recorded["reward_hidden"] == [200, 200]
+    assert recorded["ppo"]["gamma"] == 0.99 and recorded["eps"] == car2d.EPS
