@@ -205,6 +205,15 @@ def compare_edges(learned, reference) -> dict:
             **{f"{k}_list": sorted(v) for k, v in lists.items()}}
 
 
+def same_ordering(a: PerformanceGraph, b: PerformanceGraph) -> bool:
+    """Whether two graphs over the same specs order them alike: equal transitive closures (a graph
+    with the transitive edges i -> k of i -> j -> k drawn orders the specs as one without them)."""
+    if a.specs != b.specs:
+        raise ValueError(f"the graphs have different specs: {a.specs} vs {b.specs}")
+    closure = [set(nx.transitive_closure_dag(g.to_networkx()).edges()) for g in (a, b)]
+    return closure[0] == closure[1]
+
+
 def _edge_pairs(graph) -> set[tuple[str, str]]:
     if isinstance(graph, PerformanceGraph):
         return graph.edge_set()

@@ -9,7 +9,15 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from peg_utils.bench import literal_learn_graph, literal_local_graph
-from peg_utils.peglearn import PerformanceGraph, compare_edges, dag_weights, learn_graph, local_graph, reduce_graph
+from peg_utils.peglearn import (
+    PerformanceGraph,
+    compare_edges,
+    dag_weights,
+    learn_graph,
+    local_graph,
+    reduce_graph,
+    same_ordering,
+)
 
 
 def edge_set(A, specs=None):
@@ -270,3 +278,12 @@ def test_graphs_compare_by_value_and_their_arrays_are_read_only():
     k = PerformanceGraph(("a", "b"), 0.0, A, A)
     A[0, 1] = 7.0  # the caller's array is copied, not shared
     assert k.adjacency[0, 1] == 1.0
+
+
+def test_same_ordering_ignores_transitive_edges_only():
+    chain = PerformanceGraph.from_edges(["a", "b", "c"], [("a", "b"), ("b", "c")])
+    closed = PerformanceGraph.from_edges(["a", "b", "c"], [("a", "b"), ("b", "c"), ("a", "c")])
+    other = PerformanceGraph.from_edges(["a", "b", "c"], [("a", "b"), ("a", "c")])
+    assert same_ordering(chain, closed) and not same_ordering(chain, other)
+    with pytest.raises(ValueError, match="different specs"):
+        same_ordering(chain, PerformanceGraph.from_edges(["a", "b", "d"], []))
