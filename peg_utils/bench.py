@@ -19,9 +19,11 @@ import time
 import numpy as np
 
 from .peglearn import TOL, learn_graph
-from .repro import ROOT, _atomic_write, git_commit
+from .repro import ROOT, atomic_write, git_commit
 
-SIZES = [(10**4, 16), (10**5, 16), (10**6, 16), (10**4, 32), (10**5, 32), (10**6, 32)]
+#: Scaling points (m, n); the last shows that working memory stays bounded at many specs (target:
+#: 4,096 x 1,000 under 1 GB peak RSS, Z and the interpreter included).
+SIZES = [(10**4, 16), (10**5, 16), (10**6, 16), (10**4, 32), (10**5, 32), (10**6, 32), (4096, 1000)]
 QUICK_SIZES = [(1_000, 8)]
 
 
@@ -78,7 +80,7 @@ def speedup(m: int = 10_000, n: int = 16, eps: float = 0.1) -> dict:
 def measure(m: int, n: int) -> dict:
     """One scaling point (meant to run in its own process)."""
     Z = np.random.default_rng(1).normal(size=(m, n))
-    seconds = _best_of(lambda: learn_graph(Z, 0.1), 3 if m <= 10**5 else 1)
+    seconds = _best_of(lambda: learn_graph(Z, 0.1), 3 if m * n <= 32 * 10**5 else 1)
     return {"m": m, "n": n, "seconds": round(seconds, 4), "Z_mb": round(Z.nbytes / 2**20, 1),
             "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)}
 
@@ -110,7 +112,7 @@ def main(argv: list[str] | None = None) -> dict:
     report["mir_env_steps_per_s"] = round(bench_mir.main(["--steps", "200", "--repeats", "1"] if args.quick else []), 1)
     if not args.quick:
         path = ROOT / "results" / "bench.json"
-        _atomic_write(path, lambda fh: fh.write((json.dumps(report, indent=1) + "\n").encode()))
+        atomic_write(path, lambda fh: fh.write((json.dumps(report, indent=1) + "\n").encode()))
         print(f"wrote {path}")
     return report
 

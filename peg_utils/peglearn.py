@@ -17,8 +17,9 @@ import numpy as np
 #: paper (e.g. Likert means 2.8 - 2.7 against eps = 0.1) is kept despite float rounding.
 TOL = 1e-9
 
-#: Rows of Z processed at once by `learn_graph`; bounds memory at about CHUNK * n(n-1)/2 floats.
-CHUNK = 4096
+#: Working memory of `learn_graph` beyond Z and the (n, n) result: rows are processed in chunks
+#: small enough that the temporaries (about 3 float arrays of n x chunk) stay under this many bytes.
+WORK_BYTES = 256 * 2**20
 
 
 def _check_eps(eps) -> float:
@@ -36,6 +37,11 @@ def _as_score_matrix(Z, specs=None) -> tuple[np.ndarray, tuple[str, ...]]:
     columns = getattr(Z, "columns", None)
     if columns is not None and specs is None:
         specs = [str(c) for c in columns]
+    if isinstance(Z, np.ma.MaskedArray):
+        if np.ma.getmaskarray(Z).any():
+            raise ValueError("scores are a masked array with masked cells: PeGLearn needs every score; "
+                             "drop or fill those rows first (np.ma.compress_rows, Z.filled(value))")
+        Z = Z.data
     values = getattr(Z, "to_numpy", None)
     try:
         arr = np.asarray(values() if callable(values) else Z, dtype=float)
@@ -105,25 +111,40 @@ def _local_graphs(Z: np.ndarray, eps: float) -> np.ndarray:
     return np.where((diff > 0) & (diff >= eps - TOL), diff, 0.0)
 
 
-def _mean_graph(Z: np.ndarray, eps: float) -> np.ndarray:
-    """Edge-wise mean of the local graphs (Alg. 2, lines 2-3), one unordered pair at a time.
+def _mean_graph(Z: np.ndarray, eps: float, specs: Sequence[str] | None = None) -> np.ndarray:
+    """Edge-wise mean of the local graphs (Alg. 2, lines 2-3), one spec against all later ones.
 
-    For the pair (i, j), d = z_i - z_j gives G[i, j] (when d >= eps) and G[j, i] (when -d >= eps),
-    so each difference is computed once. Rows are processed in chunks to bound memory.
+    For spec i and every j > i, D = z_j - z_i over the rows gives G[j, i] (its positive part, where
+    D >= eps) and G[i, j] (its negative part, where -D >= eps), so each difference is computed
+    once. Z is transposed so that those differences are contiguous; rows go in chunks sized so
+    that the temporaries stay under `WORK_BYTES` whatever n is.
     """
     m, n = Z.shape
-    iu, ju = np.triu_indices(n, k=1)
-    forward = np.zeros(iu.size)
-    backward = np.zeros(iu.size)
-    for start in range(0, m, CHUNK):
-        block = Z[start:start + CHUNK]
-        d = block[:, iu] - block[:, ju]
-        forward += np.where((d > 0) & (d >= eps - TOL), d, 0.0).sum(axis=0)
-        backward -= np.where((d < 0) & (-d >= eps - TOL), d, 0.0).sum(axis=0)
-    mean = np.zeros((n, n))
-    mean[iu, ju] = forward / m
-    mean[ju, iu] = backward / m
-    return mean
+    threshold = eps - TOL
+    chunk = max(1, WORK_BYTES // (3 * 8 * n))
+    total = np.zeros((n, n))
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below, by name
+        for start in range(0, m, chunk):
+            Zt = np.ascontiguousarray(Z[start:start + chunk].T)  # (n, rows)
+            for i in range(n - 1):
+                D = Zt[i + 1:] - Zt[i]
+                if threshold > 0:  # differences below eps are no edge either way (Alg. 1, line 8)
+                    D = np.where(np.abs(D) >= threshold, D, 0.0)
+                total[i + 1:, i] += np.maximum(D, 0.0).sum(axis=1)
+                total[i, i + 1:] -= np.minimum(D, 0.0).sum(axis=1)
+    if not np.isfinite(total).all():
+        _raise_overflow(Z, total, specs or [f"phi{k + 1}" for k in range(n)])
+    return total / m
+
+
+def _raise_overflow(Z: np.ndarray, total: np.ndarray, specs: Sequence[str]):
+    """Name the first pair of specs whose differences overflow float64, and where."""
+    i, j = sorted(np.argwhere(~np.isfinite(total))[0])
+    with np.errstate(over="ignore", invalid="ignore"):
+        rows = np.flatnonzero(~np.isfinite(Z[:, j] - Z[:, i]))
+    where = f"demonstration {rows[0] + 1} (row index {rows[0]})" if rows.size else "the sum over the demonstrations"
+    raise ValueError(f"scores too large: the difference of {specs[i]!r} and {specs[j]!r} overflows float64 "
+                     f"in {where}; rescale the scores (e.g. divide by their largest magnitude)")
 
 
 def reduce_graph(mean_graph: np.ndarray, eps: float = 0.0) -> np.ndarray:
@@ -176,50 +197,6 @@ def rank_levels(values, tol: float = 0.0) -> np.ndarray:
     d = v[..., :, None] - v[..., None, :]   # d[..., t, s] = v_t - v_s
     better = (d > 0) & (d >= tol - TOL)
     return v.shape[-1] - better.sum(axis=-2)
-
-
-def compare_edges(learned, reference) -> dict:
-    """Compare a learned graph with a reference one, edge by edge.
-
-    Parameters
-    ----------
-    learned, reference : PerformanceGraph, networkx DiGraph or iterable of (u, v[, weight]) edges
-
-    Returns
-    -------
-    dict
-        Counts ``reference_edges``, ``learned_edges``, ``matched`` (same edge, same direction),
-        ``reversed`` (a reference edge learned the other way), ``missing`` (a reference pair with no
-        edge either way), ``extra`` (a learned pair absent from the reference either way), and the
-        sorted edges of each as ``<name>_list``. So reference = matched + reversed + missing and
-        learned = matched + reversed + extra.
-    """
-    got, ref = _edge_pairs(learned), _edge_pairs(reference)
-    matched = got & ref
-    reversed_ = {(u, v) for u, v in ref if (v, u) in got}
-    missing = ref - matched - reversed_
-    extra = {(u, v) for u, v in got if (u, v) not in ref and (v, u) not in ref}
-    lists = {"matched": matched, "reversed": reversed_, "missing": missing, "extra": extra}
-    return {"reference_edges": len(ref), "learned_edges": len(got),
-            **{k: len(v) for k, v in lists.items()},
-            **{f"{k}_list": sorted(v) for k, v in lists.items()}}
-
-
-def same_ordering(a: PerformanceGraph, b: PerformanceGraph) -> bool:
-    """Whether two graphs over the same specs order them alike: equal transitive closures (a graph
-    with the transitive edges i -> k of i -> j -> k drawn orders the specs as one without them)."""
-    if a.specs != b.specs:
-        raise ValueError(f"the graphs have different specs: {a.specs} vs {b.specs}")
-    closure = [set(nx.transitive_closure_dag(g.to_networkx()).edges()) for g in (a, b)]
-    return closure[0] == closure[1]
-
-
-def _edge_pairs(graph) -> set[tuple[str, str]]:
-    if isinstance(graph, PerformanceGraph):
-        return graph.edge_set()
-    if isinstance(graph, nx.DiGraph):
-        return {(str(u), str(v)) for u, v in graph.edges()}
-    return {(str(e[0]), str(e[1])) for e in graph}
 
 
 @dataclass(frozen=True, eq=False)
@@ -341,18 +318,41 @@ class PerformanceGraph:
 
     @classmethod
     def from_dict(cls, d: dict) -> PerformanceGraph:
-        """Rebuild a graph written by `to_dict`."""
-        try:
-            mean = np.asarray(d["mean_graph"], dtype=float)
-            adjacency = np.asarray(d["adjacency"], dtype=float)
-            specs = _check_specs(d["specs"], adjacency.shape[0])
-            eps = _check_eps(d["eps"])
-        except KeyError as exc:
-            raise ValueError(f"graph dict is missing the key {exc}") from None
-        if mean.shape != adjacency.shape or adjacency.ndim != 2:
-            raise ValueError(f"mean_graph {mean.shape} and adjacency {adjacency.shape} must be equal (n, n)")
-        dag_weights(adjacency)  # validates acyclicity
-        return cls(specs, eps, mean, adjacency)
+        """Rebuild a graph written by `to_dict`, refusing anything `to_dict` could not have written.
+
+        Raises
+        ------
+        ValueError
+            A key is missing; ``specs`` is not a list of distinct strings; a matrix is not (n, n),
+            holds a non-number, NaN, inf or a negative cell; ``adjacency`` is not
+            ``reduce_graph(mean_graph, eps)`` (tolerance 1e-9) or has a cycle.
+        """
+        if not isinstance(d, dict):
+            raise ValueError(f"a graph dict is needed, got {type(d).__name__}")
+        missing = [k for k in ("specs", "eps", "mean_graph", "adjacency") if k not in d]
+        if missing:
+            raise ValueError(f"graph dict is missing the key(s) {missing}")
+        specs = d["specs"]
+        if not isinstance(specs, list | tuple) or not all(isinstance(x, str) for x in specs):
+            raise ValueError(f"'specs' must be a list of names (strings), got {specs!r}")
+        eps = _check_eps(d["eps"])
+        matrices = {}
+        for key in ("mean_graph", "adjacency"):
+            try:
+                M = np.asarray(d[key], dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{key!r} must be an (n, n) matrix of numbers") from None
+            if M.shape != (len(specs), len(specs)):
+                raise ValueError(f"{key!r} has shape {M.shape}, expected ({len(specs)}, {len(specs)}) for the specs")
+            if not np.isfinite(M).all() or (M < 0).any():
+                raise ValueError(f"{key!r} must hold finite, non-negative weights")
+            matrices[key] = M
+        specs = _check_specs(specs, len(specs))
+        if not np.allclose(reduce_graph(matrices["mean_graph"], eps), matrices["adjacency"], rtol=0, atol=TOL):
+            raise ValueError("'adjacency' is not the reduction of 'mean_graph' at eps (Alg. 2): "
+                             "the file was edited or is not a PeGLearn graph")
+        dag_weights(matrices["adjacency"])  # validates acyclicity
+        return cls(specs, eps, matrices["mean_graph"], matrices["adjacency"])
 
 
 def learn_graph(Z, eps: float = 0.0, specs: Sequence[str] | None = None) -> PerformanceGraph:
@@ -379,5 +379,5 @@ def learn_graph(Z, eps: float = 0.0, specs: Sequence[str] | None = None) -> Perf
     """
     eps = _check_eps(eps)
     arr, names = _as_score_matrix(Z, specs)
-    mean = _mean_graph(arr, eps)
+    mean = _mean_graph(arr, eps, names)
     return PerformanceGraph(names, eps, mean, reduce_graph(mean, eps))

@@ -2,7 +2,12 @@
 
 Where results go: at ``PEG_BUDGET=full`` into ``results/`` (committed); at ``fast`` (what
 ``make test`` runs) into ``results/_fast/`` (ignored by git), so a test run never replaces the
-committed full-budget results. ``PEG_RESULTS_DIR`` overrides both.
+committed full-budget results. ``PEG_RESULTS_DIR`` overrides both. A notebook that cannot
+reproduce the committed results on this machine (notebook 05 without the licensed JIGSAWS files)
+calls `use_results_variant`, and its results and executed copy go to ``<results>/_<variant>/``.
+
+`run_notebooks` executes each notebook into a temporary file and puts it in place only when the
+run succeeded: a failed or interrupted run leaves the committed notebook untouched.
 
 Command line (used by ``make reproduce``)::
 
@@ -63,11 +68,33 @@ def config_record(config) -> dict:
 
 
 def results_dir() -> Path:
-    """Root of the results for the current budget (see module docstring)."""
+    """Root of the results for the current budget and variant (see module docstring)."""
     override = os.environ.get("PEG_RESULTS_DIR")
     if override:
-        return Path(override)
-    return ROOT / "results" if budget() == "full" else ROOT / "results" / "_fast"
+        base = Path(override)
+    else:
+        base = ROOT / "results" if budget() == "full" else ROOT / "results" / "_fast"
+    variant = os.environ.get("PEG_RESULTS_VARIANT")
+    return base / variant if variant else base
+
+
+def use_results_variant(name: str, reason: str) -> Path:
+    """Send the rest of this run's results (figures, metrics.json, the executed notebook) to
+    ``<results>/<name>/`` instead of the committed ones, and say why (one line, also to the harness).
+
+    For a run that cannot reproduce the committed results here, e.g. notebook 05 on the synthetic
+    sample when this machine lacks the licensed JIGSAWS files. ``name`` is a plain folder name
+    starting with "_" (git ignores ``results/_*``).
+    """
+    if not (name.startswith("_") and name[1:].isidentifier()):
+        raise ValueError(f"a results variant is a plain name starting with '_', got {name!r}")
+    os.environ["PEG_RESULTS_VARIANT"] = name
+    target = results_dir()
+    report = os.environ.get("PEG_RUN_REPORT")
+    if report:
+        Path(report).write_text(json.dumps({"variant": name, "reason": reason, "results_dir": str(target)}))
+    print(f"{reason}: the results of this run go to {target}, the committed ones are untouched")
+    return target
 
 
 def seed_everything(seed: int) -> np.random.Generator:
@@ -87,7 +114,9 @@ _UMASK = os.umask(0)
 os.umask(_UMASK)
 
 
-def _atomic_write(path: Path, write) -> Path:
+def atomic_write(path: Path, write) -> Path:
+    """Write ``path`` through ``write(binary_file)`` into a temp file in the same folder, then rename
+    it over ``path``: a failed or interrupted write leaves the previous file whole and no temp file."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -114,7 +143,7 @@ def save_figure(fig, name: str, dpi: int = 120) -> Path:
     """Save a matplotlib figure as ``<results>/figures/<name>.png`` (atomically) and return the path."""
     if not name or "/" in name or name.endswith(".png"):
         raise ValueError(f"figure name must be a plain stem like '05_knot_dags', got {name!r}")
-    return _atomic_write(results_dir() / "figures" / f"{name}.png",
+    return atomic_write(results_dir() / "figures" / f"{name}.png",
                          lambda fh: fig.savefig(fh, format="png", dpi=dpi, bbox_inches="tight"))
 
 
@@ -161,7 +190,7 @@ def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = Non
            "git_commit": git_commit(),
            "config": None if config is None else config_record(config), "rows": rows}
     data = json.dumps(doc, indent=1, default=_json_default).encode() + b"\n"
-    return _atomic_write(results_dir() / notebook / "metrics.json", lambda fh: fh.write(data))
+    return atomic_write(results_dir() / notebook / "metrics.json", lambda fh: fh.write(data))
 
 
 def _json_default(x):
@@ -197,17 +226,39 @@ def _fmt(v) -> str:
     return str(v)
 
 
+class MetricsError(ValueError):
+    """A metrics.json that cannot be read or does not follow the schema; names the file."""
+
+
+def read_metrics(path: Path) -> dict:
+    """A metrics.json, checked against the schema (notebook, rows with the required keys)."""
+    try:
+        doc = json.loads(Path(path).read_text())
+    except json.JSONDecodeError as exc:
+        raise MetricsError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}); "
+                           "re-run its notebook or restore it from git") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("notebook"), str) or not isinstance(doc.get("rows"), list):
+        raise MetricsError(f"{path}: needs a 'notebook' name and a 'rows' list")
+    try:
+        for r in doc["rows"]:
+            _check_row(r if isinstance(r, dict) else {"key": r})
+    except ValueError as exc:
+        raise MetricsError(f"{path}: {exc}") from None
+    return doc
+
+
 def summary_rows(root: Path) -> list[dict]:
     """One row per metrics row of every ``<root>/*/metrics.json``, sorted by notebook."""
     out = []
     for path in sorted(root.glob("*/metrics.json")):
-        doc = json.loads(path.read_text())
+        doc = read_metrics(path)
         for r in doc["rows"]:
             num = all(isinstance(r[k], int | float) and not isinstance(r[k], bool) for k in ("paper", "reproduced"))
             out.append({"notebook": doc["notebook"], "key": r["key"], "label": r["label"],
                         "paper": r["paper"], "reproduced": r["reproduced"],
                         "difference": (r["reproduced"] - r["paper"]) if num else None,
-                        "verdict": verdict(r["paper"], r["reproduced"], r.get("bound")),
+                        "verdict": "" if r.get("kind") in ("setup", "simulated")
+                        else verdict(r["paper"], r["reproduced"], r.get("bound")),
                         "bound": r.get("bound"),
                         "runtime_s": doc.get("runtime_s"), "budget": doc.get("budget")})
     return out
@@ -222,7 +273,7 @@ def build_summary(root: Path | None = None) -> tuple[Path, Path]:
     writer = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
-    csv_path = _atomic_write(root / "summary.csv", lambda fh: fh.write(buf.getvalue().encode()))
+    csv_path = atomic_write(root / "summary.csv", lambda fh: fh.write(buf.getvalue().encode()))
     lines = ["# Paper vs reproduced", "",
              f"Built from `*/metrics.json` at commit {git_commit()} on {os.uname().nodename} "
              f"({os.cpu_count()} cores). Verdict: |reproduced - paper| / |paper| <= {MATCH_RTOL:.0%} "
@@ -238,7 +289,7 @@ def build_summary(root: Path | None = None) -> tuple[Path, Path]:
     lines += [f"| {r['notebook']} | {r['label']} (`{r['key']}`) | {sign[r['bound']]}{_fmt(r['paper'])} "
               f"| {_fmt(r['reproduced'])} | {_fmt(r['difference'])} | {r['verdict']} |" for r in rows]
     text = "\n".join(lines) + "\n"
-    md_path = _atomic_write(root / "summary.md", lambda fh: fh.write(text.encode()))
+    md_path = atomic_write(root / "summary.md", lambda fh: fh.write(text.encode()))
     return md_path, csv_path
 
 
@@ -248,7 +299,7 @@ README_START, README_END = "<!-- summary:start -->", "<!-- summary:end -->"
 def runtime_table(full_root: Path, fast_root: Path) -> str:
     """Markdown table of each notebook's measured wall time at both budgets (from metrics.json)."""
     def times(root):
-        return {p.parent.name: json.loads(p.read_text()).get("runtime_s") for p in root.glob("*/metrics.json")}
+        return {p.parent.name: read_metrics(p).get("runtime_s") for p in root.glob("*/metrics.json")}
     full, fast = times(full_root), times(fast_root)
     lines = ["| notebook | PEG_BUDGET=fast (s) | PEG_BUDGET=full (s) |", "|---|---|---|"]
     lines += [f"| {nb} | {_fmt(fast.get(nb))} | {_fmt(full.get(nb))} |" for nb in sorted(full.keys() | fast.keys())]
@@ -269,14 +320,21 @@ def update_readme(readme: Path | None = None, root: Path | None = None) -> Path:
     body = (f"{README_START}\n<!-- generated by `python -m peg_utils.repro readme` from results/summary.md "
             f"and the metrics of both budgets -->\nWall time per notebook on this machine (2 cores):\n\n"
             f"{runtime_table(root, root / '_fast')}\n\n{summary}\n")
-    return _atomic_write(readme, lambda fh: fh.write((head + body + README_END + tail).encode()))
+    return atomic_write(readme, lambda fh: fh.write((head + body + README_END + tail).encode()))
+
+
+def _copy(src: Path, dst: Path) -> Path:
+    data = Path(src).read_bytes()
+    return atomic_write(Path(dst), lambda fh: fh.write(data))
 
 
 def run_notebooks(paths: list[str], only: str | None = None) -> None:
     """Execute notebooks with papermill (progress per cell); stop at the first failure.
 
-    At the full budget they are executed in place (the committed outputs are a full run); at
-    ``fast`` the executed copies go to ``<results>/notebooks/`` so the committed ones stay.
+    Each runs into a temporary file. On success it replaces the committed notebook at the full
+    budget, or goes to ``<results>/notebooks/`` at ``fast`` (or under the variant the notebook chose,
+    `use_results_variant`). On a failure or an interrupt the committed notebook is untouched; the
+    executed copy of a failed run goes to ``<results>/_failed/``.
     """
     import papermill as pm
 
@@ -284,17 +342,33 @@ def run_notebooks(paths: list[str], only: str | None = None) -> None:
     if not selected:
         raise SystemExit(f"no notebook matches {only!r} among {paths}")
     for path in selected:
-        start = time.time()
-        out = Path(path) if budget() == "full" else results_dir() / "notebooks" / Path(path).name
-        out.parent.mkdir(parents=True, exist_ok=True)
-        print(f"--- {path} (PEG_BUDGET={budget()}) -> {out}", flush=True)
-        try:
-            pm.execute_notebook(path, str(out), cwd=str(Path(path).parent), progress_bar=True,
-                                log_output=False, kernel_name="python3")
-        except pm.PapermillExecutionError as exc:
-            raise SystemExit(f"FAILED {path}: cell {exc.exec_count}: {exc.ename}: {exc.evalue} "
-                             f"(executed copy with the error: {out})") from None
-        print(f"--- {path}: done in {time.time() - start:.0f} s", flush=True)
+        start, name = time.time(), Path(path).name
+        print(f"--- {path} (PEG_BUDGET={budget()})", flush=True)
+        with tempfile.TemporaryDirectory(prefix="peg_run_") as tmp:
+            executed, report = Path(tmp) / name, Path(tmp) / "report.json"
+            os.environ["PEG_RUN_REPORT"] = str(report)
+            try:
+                pm.execute_notebook(path, str(executed), cwd=str(Path(path).parent), progress_bar=True,
+                                    log_output=False, kernel_name="python3")
+            except pm.PapermillExecutionError as exc:
+                failed = results_dir() / "_failed" / name
+                _copy(executed, failed)
+                raise SystemExit(f"FAILED {path}: cell {exc.exec_count}: {exc.ename}: {exc.evalue} (the notebook "
+                                 f"is untouched; the executed copy with the error: {failed})") from None
+            except KeyboardInterrupt:
+                raise SystemExit(f"interrupted {path}: the notebook is untouched") from None
+            finally:
+                os.environ.pop("PEG_RUN_REPORT", None)
+            info = json.loads(report.read_text()) if report.exists() else {}
+            if info:
+                out = Path(info["results_dir"]) / "notebooks" / name
+            else:
+                out = Path(path) if budget() == "full" else results_dir() / "notebooks" / name
+            _copy(executed, out)
+        if info:
+            print(f"--- {name}: {info['reason']}; its executed copy and results went to {info['results_dir']}, "
+                  "the committed ones are untouched", flush=True)
+        print(f"--- {path} -> {out}: done in {time.time() - start:.0f} s", flush=True)
 
 
 def main(argv=None) -> None:
@@ -308,11 +382,15 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     if args.cmd == "run":
         run_notebooks(args.notebooks, args.only)
-    elif args.cmd == "summary":
-        for p in build_summary():
-            print(f"wrote {p}")
-    else:
-        print(f"wrote {update_readme()}")
+    try:
+        if args.cmd == "summary":
+            for p in build_summary():
+                print(f"wrote {p}")
+        elif args.cmd == "readme":
+            print(f"wrote {update_readme()}")
+    except MetricsError as exc:
+        print(f"repro: error: {exc}", file=sys.stderr)
+        sys.exit(2)
 
 
 if __name__ == "__main__":

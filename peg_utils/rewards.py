@@ -65,7 +65,12 @@ def state_rewards(lengths: Sequence[int], r) -> list[np.ndarray]:
 
 def tabular_rewards(state_seqs: Sequence[Sequence[int]], r, n_states: int) -> np.ndarray:
     """Reward of each discrete state: the mean of the state rewards over all its visits (0 if none)."""
-    seqs = [np.asarray(s, dtype=int) for s in state_seqs]
+    seqs = []
+    for d, s in enumerate(state_seqs):
+        raw = np.asarray(s)
+        if raw.dtype.kind not in "iu" and not (raw.dtype.kind == "f" and np.all(np.mod(raw, 1) == 0)):
+            raise ValueError(f"demonstration {d}: states must be whole numbers (cell indices), got {raw[:5]!r}")
+        seqs.append(raw.astype(int))
     for d, s in enumerate(seqs):
         if s.ndim != 1 or s.size == 0 or s.min() < 0 or s.max() >= n_states:
             raise ValueError(f"demonstration {d}: states must be a non-empty 1-D sequence in [0, {n_states})")
@@ -121,9 +126,15 @@ def fit_reward_mlp(X, y, hidden: Sequence[int] = (200, 200), seed: int = 0, lr: 
     import torch
 
     X = np.asarray(X, dtype=np.float32)
-    y = np.asarray(y, dtype=np.float32).reshape(-1, 1)
-    if X.ndim != 2 or len(X) != len(y) or len(X) < 10:
+    y = np.asarray(y, dtype=np.float32)
+    if X.ndim != 2 or y.ndim != 1 or len(X) != len(y) or len(X) < 10:
         raise ValueError(f"need X (N, d) and y (N,) with N >= 10, got {X.shape} and {y.shape}")
+    if not 0.0 < val_frac < 1.0:
+        raise ValueError(f"val_frac must be in (0, 1), got {val_frac}")
+    for name, value in (("batch_size", batch_size), ("max_epochs", max_epochs), ("patience", patience)):
+        if int(value) != value or value < 1:
+            raise ValueError(f"{name} must be an integer >= 1, got {value}")
+    y = y.reshape(-1, 1)
     if not (np.isfinite(X).all() and np.isfinite(y).all()):
         raise ValueError("X and y must be finite (no NaN or inf)")
     torch.manual_seed(seed)

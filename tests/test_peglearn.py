@@ -8,16 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from peg_utils.analysis import compare_edges, same_ordering
 from peg_utils.bench import literal_learn_graph, literal_local_graph
-from peg_utils.peglearn import (
-    PerformanceGraph,
-    compare_edges,
-    dag_weights,
-    learn_graph,
-    local_graph,
-    reduce_graph,
-    same_ordering,
-)
+from peg_utils.peglearn import PerformanceGraph, dag_weights, learn_graph, local_graph, reduce_graph
 
 
 def edge_set(A, specs=None):
@@ -223,7 +216,7 @@ def test_chunking_matches_unchunked(monkeypatch):
     rng = np.random.default_rng(1)
     Z = rng.normal(size=(1000, 5))
     full = learn_graph(Z, 0.3)
-    monkeypatch.setattr(pl, "CHUNK", 7)
+    monkeypatch.setattr(pl, "WORK_BYTES", 7 * 3 * 8 * 5)  # 7 rows per chunk
     chunked = learn_graph(Z, 0.3)
     np.testing.assert_allclose(chunked.mean_graph, full.mean_graph, atol=1e-12)
     np.testing.assert_array_equal(chunked.adjacency > 0, full.adjacency > 0)
@@ -287,3 +280,67 @@ def test_same_ordering_ignores_transitive_edges_only():
     assert same_ordering(chain, closed) and not same_ordering(chain, other)
     with pytest.raises(ValueError, match="different specs"):
         same_ordering(chain, PerformanceGraph.from_edges(["a", "b", "d"], []))
+
+
+def test_working_memory_is_bounded_whatever_n(monkeypatch):
+    """numpy reports its buffers to tracemalloc: beyond Z and the (n, n) results, learn_graph's
+    temporaries stay within WORK_BYTES (here 2 MB) although one chunk of the old layout was 50 MB."""
+    import tracemalloc
+
+    import peg_utils.peglearn as pl
+
+    monkeypatch.setattr(pl, "WORK_BYTES", 2 * 2**20)
+    Z = np.random.default_rng(0).normal(size=(2000, 200))
+    tracemalloc.start()
+    learn_graph(Z, 0.1)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    fixed = Z.nbytes + 4 * Z.shape[1] ** 2 * 8  # the transposed copy of Z and a few (n, n) results
+    assert peak < fixed + 2 * 2 * 2**20, peak / 2**20
+
+
+def test_a_masked_array_with_masked_cells_is_refused():
+    Z = np.ma.masked_array([[1.0, 2.0], [3.0, 4.0]], mask=[[False, True], [False, False]])
+    with pytest.raises(ValueError, match="masked cells"):
+        learn_graph(Z)
+    unmasked = np.ma.masked_array([[1.0, 2.0], [3.0, 0.0]])
+    assert learn_graph(unmasked) == learn_graph(unmasked.data)
+
+
+def test_differences_that_overflow_are_named():
+    with pytest.raises(ValueError, match=r"'phi1' and 'phi2' overflows float64 in demonstration 1 \(row index 0\)"):
+        learn_graph([[1e308, -1e308], [0.0, 1.0]])
+    with pytest.raises(ValueError, match="in the sum over the demonstrations"):
+        learn_graph([[1.5e308, 0.0], [1.5e308, 0.0]])
+
+
+def _tampered(**changes):
+    d = learn_graph([[1.0, 0.5, 0.2], [0.9, 0.6, 0.1]], 0.1, specs=["a", "b", "c"]).to_dict()
+    d.update(changes)
+    return d
+
+
+@pytest.mark.parametrize("changes, match", [
+    ({"adjacency": [[0, float("nan"), 0.6], [0, 0, 0.3], [0, 0, 0]]}, "finite, non-negative"),
+    ({"adjacency": [[0, None, 0.6], [0, 0, 0.3], [0, 0, 0]]}, "finite, non-negative"),
+    ({"adjacency": [[0, "x", 0.6], [0, 0, 0.3], [0, 0, 0]]}, "matrix of numbers"),
+    ({"adjacency": [[0, -0.5, 0.6], [0, 0, 0.3], [0, 0, 0]]}, "finite, non-negative"),
+    ({"adjacency": [[0, 0.9, 0.6], [0, 0, 0.3], [0, 0, 0]]}, "not the reduction of 'mean_graph'"),
+    ({"mean_graph": [[0, 0, 0], [0, 0, 0], [0, 0, 0]]}, "not the reduction of 'mean_graph'"),
+    ({"specs": None}, "list of names"),
+    ({"specs": "abc"}, "list of names"),
+    ({"specs": ["a", "b"]}, "expected \\(2, 2\\)"),
+    ({"specs": ["a", "a", "c"]}, "unique"),
+    ({"eps": -1}, "eps must be"),
+])
+def test_from_dict_refuses_tampered_graphs(changes, match):
+    with pytest.raises(ValueError, match=match):
+        PerformanceGraph.from_dict(_tampered(**changes))
+
+
+def test_from_dict_names_missing_keys():
+    d = _tampered()
+    del d["mean_graph"]
+    with pytest.raises(ValueError, match="missing the key"):
+        PerformanceGraph.from_dict(d)
+    assert PerformanceGraph.from_dict(_tampered()) == PerformanceGraph.from_dict(_tampered())

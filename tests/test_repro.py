@@ -133,3 +133,66 @@ def test_committed_summary_matches_committed_metrics(tmp_path):
     assert body(md.read_text()) == body((committed / "summary.md").read_text())
     readme = (repro.ROOT / "README.md").read_text()
     assert "\n".join(body(md.read_text())[2:]) in readme
+
+
+# ---- run: a failed or interrupted run leaves the committed notebook untouched -----------------
+
+def make_notebook(path, sources):
+    import nbformat
+
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell(s) for s in sources]
+    nb.cells[0].metadata["tags"] = ["parameters"]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nbformat.write(nb, path)
+    return path
+
+
+def test_a_failing_notebook_leaves_the_committed_one_untouched(results, tmp_path, monkeypatch):
+    monkeypatch.setenv("PEG_BUDGET", "full")
+    nb = make_notebook(tmp_path / "09_fails.ipynb", ["x = 1", "raise RuntimeError('boom')"])
+    before = nb.read_bytes()
+    with pytest.raises(SystemExit, match="FAILED.*boom"):
+        repro.run_notebooks([str(nb)])
+    assert nb.read_bytes() == before
+    assert (results / "_failed" / "09_fails.ipynb").exists()  # the executed copy, for debugging
+
+
+def test_a_successful_full_run_replaces_the_notebook_in_place(results, tmp_path, monkeypatch):
+    monkeypatch.setenv("PEG_BUDGET", "full")
+    nb = make_notebook(tmp_path / "09_ok.ipynb", ["x = 1", "print(x + 1)"])
+    repro.run_notebooks([str(nb)])
+    cells = json.loads(nb.read_text())["cells"]
+    assert "".join(cells[1]["outputs"][0]["text"]) == "2\n"
+    assert not list(tmp_path.glob(".*tmp"))
+
+
+def test_a_notebook_can_send_its_results_elsewhere(results, tmp_path, monkeypatch, capsys):
+    """A run that declares a results variant (e.g. data it lacked) never replaces the committed copy."""
+    monkeypatch.setenv("PEG_BUDGET", "full")
+    nb = make_notebook(tmp_path / "09_elsewhere.ipynb", [
+        "x = 1",
+        "from peg_utils import repro\nrepro.use_results_variant('_synthetic', 'this machine lacked the files')\n"
+        "repro.write_metrics('09_elsewhere', [{'key': 'k', 'label': 'K', 'paper': 1, 'reproduced': 1, 'unit': ''}])"])
+    before = nb.read_bytes()
+    repro.run_notebooks([str(nb)])
+    assert nb.read_bytes() == before
+    assert (results / "_synthetic" / "notebooks" / "09_elsewhere.ipynb").exists()
+    assert (results / "_synthetic" / "09_elsewhere" / "metrics.json").exists()
+    assert not (results / "09_elsewhere").exists()
+    out = capsys.readouterr().out
+    assert "this machine lacked the files" in out and str(results / "_synthetic") in out
+
+
+def test_summary_names_a_corrupt_metrics_file_and_exits_2(results, capsys):
+    (results / "01_x").mkdir()
+    (results / "01_x" / "metrics.json").write_text('{"notebook": "01_x", "rows": [')
+    with pytest.raises(SystemExit) as exc:
+        repro.main(["summary"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "01_x/metrics.json" in err and "not valid JSON" in err
+    (results / "01_x" / "metrics.json").write_text('{"notebook": "01_x", "rows": [{"key": "a"}]}')
+    with pytest.raises(SystemExit):
+        repro.main(["summary"])
+    assert "lacks" in capsys.readouterr().err

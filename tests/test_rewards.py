@@ -164,6 +164,23 @@ def test_fit_reward_mlp_rejects_mismatched_or_tiny_data():
         fit_reward_mlp(np.zeros((20, 2)), np.zeros(19))
     with pytest.raises(ValueError, match="N >= 10"):
         fit_reward_mlp(np.zeros((5, 2)), np.zeros(5))
+    with pytest.raises(ValueError, match="N >= 10"):  # (10, 2) targets are not 20 targets for 20 rows
+        fit_reward_mlp(np.zeros((20, 2)), np.zeros((10, 2)))
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"val_frac": 1.0}, "val_frac"), ({"val_frac": 0.0}, "val_frac"), ({"batch_size": 0}, "batch_size"),
+    ({"max_epochs": 0}, "max_epochs"), ({"patience": 0.5}, "patience"),
+])
+def test_fit_reward_mlp_rejects_bad_settings(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        fit_reward_mlp(np.zeros((20, 2)), np.zeros(20), **kwargs)
+
+
+def test_tabular_rewards_refuse_fractional_states():
+    with pytest.raises(ValueError, match="whole numbers"):
+        tabular_rewards([[0.7, 1.9]], [1.0], n_states=3)
+    np.testing.assert_allclose(tabular_rewards([np.array([0.0, 1.0])], [1.0], 2), [0.5, 1.0])
 
 
 def toy_demos():

@@ -23,11 +23,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from peg_utils.experiments.shared import record_files, verify_files
 from peg_utils.repro import ROOT, refuse_overwrite
 
 from . import env as car2d
 
 DEMO_DIR = ROOT / "data" / "demos" / "car2d"
+REGENERATE = "python -m peg_utils.demos car2d --force"
 COLUMNS = (*car2d.STATE_NAMES, "psi", "a_pedal", "a_gear", "a_steer", "d_obs", "d_goal")
 
 
@@ -146,6 +148,9 @@ def save(demos: list[pd.DataFrame], out: Path, styles=STYLES, force: bool = Fals
     table.insert(0, "label", [s.label for s in styles])
     paths.append(out / "scores.csv")
     table.to_csv(paths[-1], index_label="demo", float_format="%.4f")
+    holds = {f"demo_{k}.csv": f"{len(d)} rows" for k, d in enumerate(demos)}
+    record_files(out, {**holds, "demos.json": f"{len(demos)} demos", "scores.csv": f"{len(table)} rows"},
+                 replace=True)
     return paths
 
 
@@ -156,6 +161,7 @@ def load_demos(path: Path | str = DEMO_DIR) -> list[pd.DataFrame]:
     if not meta_file.exists():
         raise FileNotFoundError(f"{meta_file} not found; run `python -m peg_utils.demos car2d` first")
     meta = json.loads(meta_file.read_text())
+    verify_files(path, ["demos.json", *(f"demo_{k}.csv" for k in range(len(meta["events"])))], REGENERATE)
     demos = []
     for k, (style, event) in enumerate(zip(meta["styles"], meta["events"], strict=True)):
         frame = pd.read_csv(path / f"demo_{k}.csv")

@@ -27,12 +27,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from peg_utils.experiments.shared import record_files, verify_files
 from peg_utils.repro import ROOT, refuse_overwrite
 from peg_utils.stl import Spec, normalize, score_matrix
 
 from .env import DT, SIGNALS, SPEED_LIMIT, VEHICLE_LENGTH, WHEELBASE, HighwayEnv, Vehicle, lane_centre
 
 DEFAULT_DIR = ROOT / "data" / "demos" / "driving"
+REGENERATE = "python -m peg_utils.demos driving --force"
 DEFAULT_SEED = 2022
 N_PER_BATCH = 5
 COLUMNS = ("t", "x", "y", *SIGNALS, "lead_gap", "steer", "accel")
@@ -168,6 +170,8 @@ def save(meta: pd.DataFrame, demos, out: Path, force: bool = False) -> list[Path
     for path, demo in zip(paths, demos):
         np.savez_compressed(path, **{c: demo[c].to_numpy(dtype=float) for c in COLUMNS})
     meta.to_csv(paths[-1], index=False)
+    holds = {p.name: f"{len(d)} rows" for p, d in zip(paths, demos)}
+    record_files(out, {**holds, "index.csv": f"{len(meta)} rows"}, replace=True)
     return paths
 
 
@@ -178,13 +182,19 @@ def load(root: Path | str | None = None) -> tuple[pd.DataFrame, list[pd.DataFram
     if not index.exists():
         raise FileNotFoundError(f"{index} not found; run `python -m peg_utils.demos driving` to generate it")
     meta = pd.read_csv(index)
+    if meta["demo_id"].duplicated().any():
+        raise ValueError(f"{index}: demo_id {meta['demo_id'][meta['demo_id'].duplicated()].iloc[0]!r} is listed twice")
+    verify_files(root, ["index.csv", *(f"{d}.npz" for d in meta["demo_id"])], REGENERATE)
     demos = []
     for demo_id in meta["demo_id"]:
         with np.load(root / f"{demo_id}.npz") as arrays:
             missing = set(COLUMNS) - set(arrays.files)
             if missing:
                 raise ValueError(f"{root / demo_id}.npz lacks the arrays {sorted(missing)}")
-            demos.append(pd.DataFrame({c: arrays[c] for c in COLUMNS}))
+            frame = pd.DataFrame({c: arrays[c] for c in COLUMNS})
+        if not np.isfinite(frame.to_numpy()).all() or not (np.diff(frame["t"]) > 0).all():
+            raise ValueError(f"{root / demo_id}.npz: values must be finite and t increasing (NaN or a duplicated row)")
+        demos.append(frame)
     return meta, demos
 
 

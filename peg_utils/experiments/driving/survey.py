@@ -127,12 +127,17 @@ def load_survey(source, correct_answer: str = ATTENTION_ANSWER, drop_failed: boo
     Raises
     ------
     ValueError
-        Invalid fields (see `validate_survey`); FileNotFoundError if the path does not exist.
+        Invalid fields (see `validate_survey`), or no participant passed the attention check;
+        FileNotFoundError if the path does not exist.
     """
     raw = source if isinstance(source, pd.DataFrame) else pd.read_csv(Path(source), dtype=str,
                                                                       keep_default_na=False, na_values=[""])
     survey = validate_survey(raw)
     passed = attention_passed(survey, correct_answer).to_numpy()
+    if drop_failed and not passed.any():
+        answers = sorted(set(survey["attention_answer"].astype(str)))[:3]
+        raise ValueError(f"every one of the {len(survey)} participants failed the attention check (expected "
+                         f"{correct_answer!r}, got e.g. {answers}); pass the correct answer as correct_answer")
     kept = survey[passed].reset_index(drop=True) if drop_failed else survey
     kept.attrs = {"n_recruited": len(survey), "n_failed_attention": int((~passed).sum())}
     return kept

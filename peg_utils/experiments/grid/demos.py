@@ -31,12 +31,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from peg_utils.experiments.shared import record_files, verify_files
 from peg_utils.repro import ROOT, refuse_overwrite
 from peg_utils.stl import Spec, score_matrix
 
 from .env import N_ACTIONS, GridWorldEnv, bfs_distances
 
 DATA_DIR = ROOT / "data" / "demos" / "grid"
+REGENERATE = "python -m peg_utils.demos grid --force"
 SPEC_NAMES = ("phi1", "phi2", "phi3")
 #: Layouts: one obstacle density and one seed for every size (DESIGN: fixed seeds, no per-grid choice).
 DENSITY, LAYOUT_SEED = 0.10, 0
@@ -172,6 +174,7 @@ def save(demos: GridDemos, file: Path, force: bool = False) -> Path:
         actions=np.concatenate(demos.actions), offsets=offsets, demonstrator=np.array(demos.demonstrators),
         Z=demos.Z.to_numpy(), spec_names=np.array(SPEC_NAMES),
         spec_formulas=np.array([s.formula for s in grid_specs(env.T_goal)]))
+    record_files(file.parent, {file.name: f"{len(demos.states)} demos"})
     return file
 
 
@@ -180,6 +183,7 @@ def load(size: int, p: float, root: Path | None = None) -> GridDemos:
     file = path(size, p, root)
     if not file.exists():
         raise FileNotFoundError(f"{file} is missing; run `python -m peg_utils.demos grid`")
+    verify_files(file.parent, [file.name], REGENERATE)
     with np.load(file) as f:
         env = GridWorldEnv(int(f["size"]), float(f["p"]), seed=int(f["layout_seed"]),
                            obstacles=f["obstacles"], horizon=int(f["horizon"]))
@@ -189,6 +193,8 @@ def load(size: int, p: float, root: Path | None = None) -> GridDemos:
         actions = [f["actions"][a:b].astype(int) for a, b in zip(acuts[:-1], acuts[1:])]
         Z = pd.DataFrame(f["Z"], columns=[str(c) for c in f["spec_names"]])
         who = [str(w) for w in f["demonstrator"]]
+    if not (len(states) == len(actions) == len(who) == len(Z)):
+        raise ValueError(f"{file}: {len(states)} demonstrations but {len(Z)} score rows and {len(who)} names")
     return GridDemos(env, states, actions, who, Z)
 
 

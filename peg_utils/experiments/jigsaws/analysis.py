@@ -14,7 +14,8 @@ import networkx as nx
 import numpy as np
 import pandas as pd
 
-from peg_utils.peglearn import PerformanceGraph, compare_edges, learn_graph, local_graph, reduce_graph
+from peg_utils.analysis import compare_edges
+from peg_utils.peglearn import PerformanceGraph, learn_graph, local_graph, reduce_graph
 from peg_utils.repro import select_config
 
 from .data import CRITERIA, SKILLS

@@ -35,6 +35,8 @@ SYNTHETIC_PREFIX = "SYNTHETIC_"
 #: The marker a synthetic file's comment header carries (sets ``df.attrs["synthetic"]``).
 SYNTHETIC_MARK = "SYNTHETIC"
 REPO_DATA = Path(__file__).resolve().parents[3] / "data" / "jigsaws_ratings"
+#: Trials per task in the release's meta files; a real file with another count was cut or edited.
+RELEASE_TRIALS = {"Knot_Tying": 36, "Needle_Passing": 28, "Suturing": 39}
 
 _TRIAL = re.compile(r"^(?P<task>[A-Za-z]+(?:_[A-Za-z]+)*)_(?P<surgeon>[A-Z])(?P<trial_no>\d{3})$")
 _INT = re.compile(r"^[+-]?\d+$")
@@ -133,13 +135,17 @@ def find_meta_files(root, synthetic: bool = False) -> dict[str, Path]:
     return found
 
 
-def load_task(root, task: str, synthetic: bool = False) -> pd.DataFrame:
+def load_task(root, task: str, synthetic: bool = False, allow_subset: bool = False) -> pd.DataFrame:
     """Load the ratings of one task from a release folder (see `find_meta_files`).
+
+    A real file must hold the release's `RELEASE_TRIALS` trials: a file cut at a line boundary
+    parses cleanly, so the count is the only sign. ``allow_subset=True`` accepts fewer (or more).
 
     Raises
     ------
     ValueError
-        Unknown task, no file for it under root, or rows whose trial names belong to another task.
+        Unknown task, no file for it under root, rows whose trial names belong to another task,
+        or a trial count other than the release's without ``allow_subset``.
     """
     if task not in TASKS:
         raise ValueError(f"unknown task {task!r}; expected one of {TASKS}")
@@ -151,6 +157,9 @@ def load_task(root, task: str, synthetic: bool = False) -> pd.DataFrame:
     wrong = df.loc[df["task"] != task, "trial"]
     if len(wrong):
         raise ValueError(f"{path}: trials of another task in the {task} file, e.g. {wrong.iloc[0]!r}")
+    if not synthetic and len(df) != RELEASE_TRIALS[task] and not allow_subset:
+        raise ValueError(f"{path}: {len(df)} trials, the JIGSAWS release has {RELEASE_TRIALS[task]} for {task} "
+                         "(a cut or edited file?); pass allow_subset=True to analyse a subset")
     return df
 
 
@@ -180,6 +189,7 @@ class DataSource:
     kind: str
     root: Path
     files: dict
+    allow_subset: bool = False
 
     @property
     def synthetic(self) -> bool:
@@ -187,18 +197,22 @@ class DataSource:
 
     def banner(self) -> str:
         """A loud, multi-line statement of the data source for notebook output."""
+        counts = {t: len(self.load(t)) for t in self.files}
+        subset = not self.synthetic and any(counts[t] != RELEASE_TRIALS[t] for t in counts)
         what = ("SYNTHETIC SAMPLE - NOT THE REAL JIGSAWS RATINGS; results below do not reproduce the "
                 "paper (set JIGSAWS_DIR to the real release, see data/jigsaws_ratings/README.md)"
-                if self.synthetic else f"REAL JIGSAWS ratings (found via {self.kind})")
+                if self.synthetic else f"REAL JIGSAWS ratings (found via {self.kind})"
+                + (" - SUBSET of the release" if subset else ""))
         bar = "=" * 78
-        files = "\n".join(f"  {t}: {p.name}" for t, p in self.files.items())
+        files = "\n".join(f"  {t}: {p.name}, {counts[t]} trials"
+                          + (f" of the release's {RELEASE_TRIALS[t]}" if subset else "") for t, p in self.files.items())
         return f"{bar}\nDATA SOURCE: {what}\n  folder: {self.root}\n{files}\n{bar}"
 
     def load(self, task: str) -> pd.DataFrame:
-        return load_task(self.root, task, synthetic=self.synthetic)
+        return load_task(self.root, task, synthetic=self.synthetic, allow_subset=self.allow_subset)
 
 
-def data_source(env: dict | None = None, repo_dir=REPO_DATA) -> DataSource:
+def data_source(env: dict | None = None, repo_dir=REPO_DATA, allow_subset: bool = False) -> DataSource:
     """Choose the ratings as docs/design.md (section 7) says: ``JIGSAWS_DIR`` when set; else real files in
     ``repo_dir``; else the synthetic sample in ``repo_dir``. All three tasks must be present.
 
@@ -217,11 +231,11 @@ def data_source(env: dict | None = None, repo_dir=REPO_DATA) -> DataSource:
         if missing:
             raise ValueError(f"JIGSAWS_DIR={root} lacks meta_file_<Task>.txt for {missing} "
                              f"(layout <root>/<Task>/meta_file_<Task>.txt or flat)")
-        return DataSource("JIGSAWS_DIR", root, files)
+        return DataSource("JIGSAWS_DIR", root, files, allow_subset)
     for kind, synthetic in (("repository", False), ("synthetic", True)):
         files = find_meta_files(repo_dir, synthetic)
         if len(files) == len(TASKS):
-            return DataSource(kind, repo_dir, files)
+            return DataSource(kind, repo_dir, files, allow_subset)
         if files and not synthetic:
             raise ValueError(f"{repo_dir} holds real meta files for {sorted(files)} only; add the "
                              f"others ({sorted(set(TASKS) - set(files))}) or remove them")

@@ -29,11 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
+from peg_utils.experiments.shared import record_files, verify_files
 from peg_utils.repro import ROOT, refuse_overwrite
 
 from .env import DT, MirNavEnv
 
 DEMO_DIR = ROOT / "data" / "demos" / "mir"
+REGENERATE = "python -m peg_utils.demos mir --force"
 TRAIN_SEED, ROLLOUT_SEED = 0, 10_000
 TOTAL_STEPS, N_CHECKPOINTS, N_ENVS = 900_000, 10, 4
 N_PER_KIND = 15
@@ -139,6 +141,8 @@ def save(demos: list[dict], out: Path, meta: dict, force: bool = False) -> list[
     paths.append(out / "demos.json")
     paths[-1].write_text(json.dumps({**meta, "dt": DT, "state_names": list(STATE_NAMES), "demos": index},
                                     indent=1) + "\n")
+    record_files(out, {**{e["file"]: f"{e['length']} states" for e in index}, "demos.json": f"{len(index)} demos"},
+                 replace=True)
     return paths
 
 
@@ -149,6 +153,7 @@ def load_demos(path: Path | str = DEMO_DIR) -> list[dict]:
     if not meta_file.exists():
         raise FileNotFoundError(f"{meta_file} not found; run `python -m peg_utils.demos mir` first")
     meta = json.loads(meta_file.read_text())
+    verify_files(path, ["demos.json", *(e["file"] for e in meta["demos"])], REGENERATE)
     demos = []
     for entry in meta["demos"]:
         with np.load(path / entry["file"]) as f:
@@ -157,6 +162,9 @@ def load_demos(path: Path | str = DEMO_DIR) -> list[dict]:
         if demo["states"].ndim != 2 or demo["states"].shape[1] != len(STATE_NAMES):
             raise ValueError(f"{entry['file']}: states must be (L, {len(STATE_NAMES)}), "
                              f"got {demo['states'].shape}")
+        if not np.isfinite(demo["states"]).all() or not (np.diff(demo["time"]) > 0).all():
+            raise ValueError(f"{entry['file']}: states must be finite and the time steps increasing "
+                             "(NaN or a duplicated row)")
         if len(demo["actions"]) != len(demo["states"]) - 1:
             raise ValueError(f"{entry['file']}: need one action per transition, got {len(demo['actions'])} "
                              f"actions for {len(demo['states'])} states")

@@ -5,10 +5,11 @@ import json
 import numpy as np
 import pytest
 
+from peg_utils.analysis import compare_edges
 from peg_utils.experiments.car2d import demos as demos_car2d
 from peg_utils.experiments.car2d import env as car2d
 from peg_utils.experiments.car2d import experiment as ce
-from peg_utils.peglearn import compare_edges, learn_graph
+from peg_utils.peglearn import learn_graph
 
 
 def quiet_env(**kw):

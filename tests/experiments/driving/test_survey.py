@@ -97,6 +97,12 @@ def test_attention_filtering_keeps_146_of_150(study):
     assert len(sv.load_survey(study, correct_answer="red")) == (study["attention_answer"] == "red").sum()
 
 
+def test_a_survey_where_everyone_failed_the_check_is_a_clear_error(study):
+    with pytest.raises(ValueError, match="every one of the 150 participants failed the attention check"):
+        sv.load_survey(study, correct_answer="no such colour")
+    assert len(sv.load_survey(study, correct_answer="no such colour", drop_failed=False)) == 150
+
+
 def test_attention_ignores_case_and_spaces():
     df = pd.DataFrame({"attention_answer": [" Blue", "BLUE", "blue ", "navy", None]})
     assert sv.attention_passed(df).fillna(False).tolist() == [True, True, True, False, False]

@@ -16,9 +16,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from peg_utils.analysis import compare_edges
 from peg_utils.experiments.jigsaws import analysis as A
 from peg_utils.experiments.jigsaws import data as J
-from peg_utils.peglearn import compare_edges, dag_weights, learn_graph
+from peg_utils.peglearn import dag_weights, learn_graph
 
 ROOT = Path(__file__).resolve().parents[3]
 REAL_DIR = ROOT.parent / "shared" / "jigsaws"
@@ -144,7 +145,7 @@ def test_find_meta_files_and_load_task_in_both_layouts(tmp_path, nested):
     files = J.find_meta_files(tmp_path)
     assert set(files) == set(J.TASKS)
     assert J.find_meta_files(tmp_path, synthetic=True) == {}
-    df = J.load_task(tmp_path, "Needle_Passing")
+    df = J.load_task(tmp_path, "Needle_Passing", allow_subset=True)  # a toy release of 3 trials per task
     assert (df["task"] == "Needle_Passing").all() and len(df) == 3
 
 
@@ -167,8 +168,8 @@ def test_data_source_order(tmp_path):
     assert src.synthetic and "SYNTHETIC SAMPLE - NOT THE REAL JIGSAWS" in src.banner()
     assert len(src.load("Suturing")) == 3
     make_release(repo, nested=True)
-    src = J.data_source({}, repo_dir=repo)
-    assert src.kind == "repository" and "REAL JIGSAWS" in src.banner()
+    src = J.data_source({}, repo_dir=repo, allow_subset=True)
+    assert src.kind == "repository" and "REAL JIGSAWS ratings (found via repository) - SUBSET" in src.banner()
 
 
 def test_data_source_errors(tmp_path):
@@ -351,3 +352,52 @@ def test_real_knot_tying_graphs_agree_with_the_paper():
     assert table.loc["total", "matched"] >= 56
     assert compare_edges(graphs["E"], paper_edges()["E"])["reversed_list"] == [("SNH", "TR")]
     assert compare_edges(graphs["all"], paper_edges()["all"])["extra_list"] == [("TR", "P")]
+
+
+def test_reproduce_without_the_licensed_files_leaves_the_committed_real_data_results(tmp_path):
+    """`make reproduce NOTEBOOK=05` on a machine without the JIGSAWS release: the run goes to
+    results/_synthetic/, its rows are marked simulated, and the committed notebook, metrics and
+    figures stay byte-identical."""
+    import os
+    import shutil
+
+    repo = tmp_path / "repo"
+    shutil.copytree(ROOT / "peg_utils", repo / "peg_utils", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(ROOT / "data" / "jigsaws_ratings", repo / "data" / "jigsaws_ratings")
+    (repo / "notebooks").mkdir()
+    shutil.copy(NOTEBOOK, repo / "notebooks" / NOTEBOOK.name)
+    shutil.copytree(ROOT / "results" / "05_jigsaws", repo / "results" / "05_jigsaws")
+    shutil.copytree(ROOT / "results" / "figures", repo / "results" / "figures")
+    committed = {p: p.read_bytes() for p in [*(repo / "results").rglob("*"), repo / "notebooks" / NOTEBOOK.name]
+                 if p.is_file()}
+    env = {k: v for k, v in os.environ.items() if k not in ("JIGSAWS_DIR", "PEG_RESULTS_DIR", "PEG_RESULTS_VARIANT")}
+    env.update(PEG_BUDGET="full", PYTHONPATH=str(repo), MPLBACKEND="Agg")
+    proc = subprocess.run([sys.executable, "-m", "peg_utils.repro", "run", f"notebooks/{NOTEBOOK.name}"],
+                          cwd=repo, env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert "SYNTHETIC sample" in proc.stdout and "_synthetic" in proc.stdout
+    for path, data in committed.items():
+        assert path.read_bytes() == data, f"{path} was changed"
+    synthetic = repo / "results" / "_synthetic"
+    doc = json.loads((synthetic / "05_jigsaws" / "metrics.json").read_text())
+    assert doc["rows"] and all(r["kind"] == "simulated" for r in doc["rows"])
+    assert (synthetic / "notebooks" / NOTEBOOK.name).exists() and list((synthetic / "figures").glob("05_*.png"))
+
+
+def test_a_real_file_with_another_trial_count_than_the_release_is_refused_unless_asked(tmp_path):
+    """A file cut at a line boundary parses cleanly: only the release's trial count can tell."""
+    for task in J.TASKS:
+        df = J.load_task(ROOT / "data" / "jigsaws_ratings", task, synthetic=True)
+        J.write_meta_file(df.iloc[:30], tmp_path / f"meta_file_{task}.txt")  # written as a release file
+    source = J.data_source({"JIGSAWS_DIR": str(tmp_path)})
+    with pytest.raises(ValueError, match="30 trials, the JIGSAWS release has 36 for Knot_Tying"):
+        source.load("Knot_Tying")
+    subset = J.data_source({"JIGSAWS_DIR": str(tmp_path)}, allow_subset=True)
+    assert len(subset.load("Knot_Tying")) == 30
+    banner = subset.banner()
+    assert "SUBSET of the release" in banner and "30 trials of the release's 39" in banner
+
+
+@real
+def test_the_real_release_has_the_release_counts():
+    assert {t: len(J.load_task(REAL_DIR, t)) for t in J.TASKS} == J.RELEASE_TRIALS
