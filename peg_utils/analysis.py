@@ -1,11 +1,94 @@
-"""Analyses of learned performance graphs: how one compares with a reference graph (the paper's,
-a user's) edge by edge, and whether two graphs order the specifications alike."""
+"""Analyses of learned performance graphs: how much to trust each edge (a bootstrap over the
+demonstrations), how a graph compares with a reference graph (the paper's, a user's) edge by edge,
+and whether two graphs order the specifications alike."""
 
 from __future__ import annotations
 
-import networkx as nx
+from dataclasses import dataclass
 
-from .peglearn import PerformanceGraph
+import networkx as nx
+import numpy as np
+
+from .peglearn import PerformanceGraph, learn_graph, local_graph, reduce_graph
+
+
+@dataclass(frozen=True)
+class EdgeBootstrap:
+    """Edges of the graphs learned on bootstrap resamples of the demonstrations.
+
+    Attributes
+    ----------
+    graph : PerformanceGraph
+        The graph learned on all demonstrations.
+    present : ndarray of bool, shape (n_resamples, n, n)
+        ``present[b, i, j]``: edge i -> j in resample b.
+    seed : int
+    """
+
+    graph: PerformanceGraph
+    present: np.ndarray
+    seed: int
+
+    @property
+    def frequency(self) -> np.ndarray:
+        """(n, n): the fraction of resamples with edge i -> j."""
+        return self.present.mean(axis=0)
+
+    @property
+    def same_graph(self) -> float:
+        """Fraction of resamples whose edge set is exactly the full-data graph's."""
+        return float((self.present == (self.graph.adjacency > 0)).all(axis=(1, 2)).mean())
+
+    def edge_frequencies(self) -> list[tuple[str, str, float]]:
+        """``(u, v, frequency)`` for each edge of the full-data graph, in `PerformanceGraph.edges` order."""
+        index = {s: k for k, s in enumerate(self.graph.specs)}
+        return [(u, v, float(self.frequency[index[u], index[v]])) for u, v, _ in self.graph.edges()]
+
+
+def bootstrap_edges(Z, eps: float = 0.0, n_resamples: int = 1000, seed=0, clusters=None,
+                    specs=None) -> EdgeBootstrap:
+    """Learn the graph on ``n_resamples`` bootstrap resamples of the rows (demonstrations) of Z.
+
+    Vectorised and identical to `learn_graph` on each resample: Alg. 1 runs once per row; a
+    resample's mean graph (Alg. 2, lines 2-3) is the count-weighted mean of its rows' local graphs;
+    the reduction (lines 4-8) runs on all resamples at once. 1000 resamples of 40 x 6 take a few
+    milliseconds.
+
+    Parameters
+    ----------
+    Z : array-like or DataFrame, shape (m, n)
+    eps : float
+    n_resamples : int
+    seed : int or numpy Generator
+        Resample b draws its rows from ``numpy.random.default_rng(seed).integers(0, m, (n_resamples, m))[b]``.
+    clusters : array-like of length m, optional
+        Resample whole clusters (e.g. raters or surgeons) with replacement instead of single rows.
+    specs : sequence of str, optional
+        Spec names, as for `learn_graph`.
+
+    Returns
+    -------
+    EdgeBootstrap
+    """
+    graph = learn_graph(Z, eps, specs)  # validates Z, eps and specs
+    arr = np.asarray(getattr(Z, "to_numpy", lambda: Z)(), dtype=float)
+    m, n = arr.shape
+    if not isinstance(n_resamples, int | np.integer) or n_resamples < 1:
+        raise ValueError(f"n_resamples must be a positive integer, got {n_resamples!r}")
+    if clusters is None:
+        inverse, k = np.arange(m), m
+    else:
+        labels = np.asarray(clusters)
+        if labels.shape != (m,):
+            raise ValueError(f"clusters must have one label per row ({m}), got shape {labels.shape}")
+        _, inverse = np.unique(labels, return_inverse=True)
+        k = int(inverse.max()) + 1
+    rng = np.random.default_rng(seed)
+    picks = rng.integers(0, k, size=(n_resamples, k)) + k * np.arange(n_resamples)[:, None]
+    counts = np.bincount(picks.ravel(), minlength=n_resamples * k).reshape(n_resamples, k)[:, inverse]
+    local = np.stack([local_graph(row, graph.eps) for row in arr]).reshape(m, n * n)
+    mean = (counts @ local / counts.sum(axis=1, keepdims=True)).reshape(n_resamples, n, n)
+    return EdgeBootstrap(graph, reduce_graph(mean, graph.eps) > 0, seed if isinstance(seed, int) else -1)
 
 
 def compare_edges(learned, reference) -> dict:

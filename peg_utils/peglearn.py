@@ -290,7 +290,17 @@ class PerformanceGraph:
         return graph
 
     def scores(self, Z) -> np.ndarray:
-        """Demonstration scores ``r = Z w`` (Sec. 3.1), shape (m,)."""
+        """Demonstration scores ``r = Z w`` (Sec. 3.1), shape (m,).
+
+        A DataFrame's columns are matched to the specs by name (any order); an array's by position.
+        """
+        columns = getattr(Z, "columns", None)
+        if columns is not None:
+            names = [str(c) for c in columns]
+            if sorted(names) != sorted(self.specs):
+                missing, extra = sorted(set(self.specs) - set(names)), sorted(set(names) - set(self.specs))
+                raise ValueError(f"Z's columns are not the graph's specs: missing {missing}, unknown {extra}")
+            Z = Z[[columns[names.index(s)] for s in self.specs]]
         arr, _ = _as_score_matrix(Z)
         if arr.shape[1] != len(self.specs):
             raise ValueError(f"Z has {arr.shape[1]} columns but the graph has {len(self.specs)} specs")

@@ -150,3 +150,110 @@ def test_huge_values_are_an_error_and_json_is_strict(tmp_path, capsys):
     code, _, err = run_cli([csv, "--out", tmp_path / "g.json"], capsys)
     assert code == 2 and "overflows" in err and "demonstration 1" in err
     assert not (tmp_path / "g.json").exists()
+
+
+# ---- rankings, scales, bootstrap, self-explaining outputs ----------------------------------------
+
+LIKERT = "id,clarity,safety,speed\nr1,6,7,2\nr2,5,7,3\nr3,7,6,1\nr4,6,7,2\n"
+
+
+def test_rank_prints_and_writes_every_demonstration_best_first(tmp_path, capsys):
+    out = tmp_path / "g.json"
+    code, text, _ = run_cli([write(tmp_path, LIKERT), "--rank", "--out", out], capsys)
+    assert code == 0 and "demonstrations by r = Z w (best first):" in text
+    doc = json.loads(out.read_text())
+    scores = [d["score"] for d in doc["demo_scores"]]
+    assert scores == sorted(scores, reverse=True) and [d["rank"] for d in doc["demo_scores"]] == [1, 2, 3, 4]
+    w = dict(zip(doc["specs"], doc["weights"]))
+    r2 = 5 * w["clarity"] + 7 * w["safety"] + 3 * w["speed"]
+    assert {d["id"]: d["score"] for d in doc["demo_scores"]}["r2"] == pytest.approx(r2)
+    assert text.index("r2") < text.index("r3")  # printed in rank order too (r2: 5/7/3 beats r3: 7/6/1)
+
+
+def test_json_explains_itself_and_loads_back(tmp_path, capsys):
+    from peg_utils.peglearn import PerformanceGraph
+
+    out = tmp_path / "g.json"
+    csv = write(tmp_path, LIKERT)
+    assert run_cli([csv, "--normalize", "tanh", "--scale", "3", "--eps", "0.1", "--out", out], capsys)[0] == 0
+    doc = json.loads(out.read_text())
+    assert doc["schema"] == "peglearn-graph/1" and doc["input"] == str(csv) and (doc["m"], doc["n"]) == (4, 3)
+    assert doc["normalization"]["method"] == "tanh" and set(doc["normalization"]["scales"]) == set(doc["specs"])
+    assert "mean_graph" in doc["fields"] and "adjacency" in doc["fields"]
+    graph = PerformanceGraph.from_dict(doc)
+    assert graph.eps == 0.1 and graph.weights.tolist() == doc["weights"] and graph.ordering() == doc["ordering"]
+
+
+def test_bootstrap_frequencies_are_printed_written_and_seeded(tmp_path, capsys):
+    csv, out = write(tmp_path, LIKERT), tmp_path / "g.json"
+    code, text, _ = run_cli([csv, "--bootstrap", "200", "--seed", "3", "--out", out, "--png", tmp_path / "g.png"],
+                            capsys)
+    assert code == 0 and "frequency in 200 resamples" in text and "recurs in" in text
+    doc = json.loads(out.read_text())
+    assert doc["bootstrap"]["resamples"] == 200 and doc["bootstrap"]["seed"] == 3
+    assert all(0 < e["frequency"] <= 1 for e in doc["edges"])
+    out.unlink()
+    run_cli([csv, "--bootstrap", "200", "--seed", "3", "--out", out], capsys)
+    assert json.loads(out.read_text())["edges"] == doc["edges"]  # the same command, the same numbers
+
+
+@pytest.mark.parametrize("scale, expected", [
+    ("2", 2.0), ("1,2,4", {"clarity": 1.0, "safety": 2.0, "speed": 4.0}),
+    ("speed=4,clarity=1,safety=2", {"clarity": 1.0, "safety": 2.0, "speed": 4.0}),
+])
+def test_scale_forms(tmp_path, capsys, scale, expected):
+    out = tmp_path / "g.json"
+    assert run_cli([write(tmp_path, LIKERT), "--normalize", "tanh", "--scale", scale, "--out", out], capsys)[0] == 0
+    scales = json.loads(out.read_text())["normalization"]["scales"]
+    assert scales == (expected if isinstance(expected, dict) else dict.fromkeys(scales, expected))
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--scale", "2"], "--scale needs --normalize tanh"),
+    (["--normalize", "tanh", "--scale", "1,2"], "2 values for 3 columns"),
+    (["--normalize", "tanh", "--scale", "a=1,b=2,c=3"], "must be the specs"),
+    (["--normalize", "tanh", "--scale", "-1"], "positive numbers"),
+    (["--normalize", "tanh", "--scale", "big"], "use a number"),
+    (["--bootstrap", "0"], "positive number of resamples"),
+    (["--min-frequency", "1.5"], "--min-frequency must be in"),
+])
+def test_bad_new_options_exit_2(tmp_path, capsys, args, match):
+    code, _, err = run_cli([write(tmp_path, LIKERT), *args], capsys)
+    assert code == 2 and match in err and "Traceback" not in err
+
+
+def test_units_and_saturation_are_warned_about(tmp_path, capsys):
+    metres_km = "dist_m,dist_km\n1500,1.2\n900,0.4\n2500,2.0\n"
+    _, _, err = run_cli([write(tmp_path, metres_km)], capsys)
+    assert "spreads differ" in err and "--normalize tanh --scale std" in err
+    _, _, err = run_cli([write(tmp_path, LIKERT), "--normalize", "tanh"], capsys)
+    assert "tanh saturates" in err and "clarity" in err
+    _, _, err = run_cli([write(tmp_path, LIKERT), "--normalize", "tanh", "--scale", "std"], capsys)
+    assert "tanh saturates" in err  # Likert ratings sit far from 0: std scales do not help, raw ratings do
+    robustness = "reach,avoid\n0.5,-0.2\n-0.3,0.4\n0.1,0.0\n"
+    for args in ([], ["--normalize", "tanh"], ["--normalize", "tanh", "--scale", "std"]):
+        assert "warning" not in run_cli([write(tmp_path, robustness), *args], capsys)[2]
+
+
+def test_constant_column_cannot_be_scaled_by_its_spread(tmp_path, capsys):
+    code, _, err = run_cli([write(tmp_path, "a,b\n1,3\n1,4\n"), "--normalize", "tanh", "--scale", "std"], capsys)
+    assert code == 2 and "['a'] are constant" in err
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0 and "peglearn (peg_utils)" in capsys.readouterr().out
+
+
+def test_the_method_and_the_cli_import_no_reproduction_stack(tmp_path):
+    """What a light install (numpy, pandas, networkx, matplotlib) runs: no torch, gymnasium,
+    pybullet or stable-baselines3 is imported by the core or the CLI, even with --png and --bootstrap."""
+    csv = write(tmp_path, LIKERT)
+    code = ("import sys; from peg_utils import peglearn, analysis; from peg_utils.cli import main; "
+            f"assert main([{str(csv)!r}, '--rank', '--bootstrap', '50', '--png', {str(tmp_path / 'g.png')!r}]) == 0; "
+            "heavy = {'torch', 'gymnasium', 'pybullet', 'stable_baselines3', 'rtamt', 'sklearn', 'scipy'}; "
+            "print(sorted(heavy & set(sys.modules)))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == "[]"

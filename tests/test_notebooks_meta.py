@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
-EXPECTED = ["01_gridworld", "02_car2d", "03_mir_navigation", "04_driving_survey", "05_jigsaws"]
+EXPECTED = ["01_gridworld", "02_car2d", "03_mir_navigation", "04_driving_survey", "05_jigsaws"]  # paper sections
 
 
 def test_every_paper_section_has_its_committed_notebook():
@@ -23,7 +23,8 @@ def test_notebook_has_parameters_cell_and_metrics_writer(path):
     params = [c for c in code if "parameters" in c.get("metadata", {}).get("tags", [])]
     assert len(params) == 1, "exactly one cell tagged `parameters`"
     assert 'os.environ.get("PEG_BUDGET", "full")' in "".join(params[0]["source"])
-    assert any(f'write_metrics("{path.stem}"' in "".join(c["source"]) for c in code), "no write_metrics call"
+    if path.stem in EXPECTED:  # the paper's notebooks report metrics; a tutorial does not
+        assert any(f'write_metrics("{path.stem}"' in "".join(c["source"]) for c in code), "no write_metrics call"
     assert cells(path)[0]["cell_type"] == "markdown", "the first cell says what the notebook reproduces"
 
 

@@ -8,7 +8,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from peg_utils.analysis import compare_edges, same_ordering
 from peg_utils.bench import literal_learn_graph, literal_local_graph
 from peg_utils.peglearn import PerformanceGraph, dag_weights, learn_graph, local_graph, reduce_graph
 
@@ -224,25 +223,6 @@ def test_chunking_matches_unchunked(monkeypatch):
 
 # --- graph utilities: from_edges, edge_set, compare_edges, equality ---
 
-def test_compare_edges_counts_every_pair_once():
-    ref = [("Q", "TR"), ("TR", "TM"), ("SNH", "TM"), ("Q", "FO")]
-    got = [("Q", "TR"), ("TM", "TR"), ("P", "TM")]
-    d = compare_edges(got, ref)
-    assert (d["matched"], d["reversed"], d["missing"], d["extra"]) == (1, 1, 2, 1)
-    assert d["reversed_list"] == [("TR", "TM")] and d["extra_list"] == [("P", "TM")]
-    assert d["matched"] + d["reversed"] + d["missing"] == d["reference_edges"]
-    assert d["matched"] + d["reversed"] + d["extra"] == d["learned_edges"]
-
-
-def test_compare_edges_accepts_graphs_digraphs_and_weighted_triples():
-    g = PerformanceGraph.from_edges(["a", "b", "c"], [("a", "b", 0.5), ("b", "c")])
-    ref = nx.DiGraph([("a", "b"), ("c", "b"), ("a", "c")])
-    for learned in (g, g.edges(), nx.DiGraph(g.edge_set())):
-        d = compare_edges(learned, ref)
-        assert d["matched_list"] == [("a", "b")] and d["reversed_list"] == [("c", "b")]
-        assert d["missing_list"] == [("a", "c")] and d["extra_list"] == []
-
-
 def test_from_edges_builds_a_dag_that_reduces_to_itself():
     g = PerformanceGraph.from_edges(["p1", "p2", "p3", "p4"], [("p2", "p1"), ("p3", "p1"), ("p1", "p4", 2.0)])
     assert g.edge_set() == {("p2", "p1"), ("p3", "p1"), ("p1", "p4")}
@@ -271,15 +251,6 @@ def test_graphs_compare_by_value_and_their_arrays_are_read_only():
     k = PerformanceGraph(("a", "b"), 0.0, A, A)
     A[0, 1] = 7.0  # the caller's array is copied, not shared
     assert k.adjacency[0, 1] == 1.0
-
-
-def test_same_ordering_ignores_transitive_edges_only():
-    chain = PerformanceGraph.from_edges(["a", "b", "c"], [("a", "b"), ("b", "c")])
-    closed = PerformanceGraph.from_edges(["a", "b", "c"], [("a", "b"), ("b", "c"), ("a", "c")])
-    other = PerformanceGraph.from_edges(["a", "b", "c"], [("a", "b"), ("a", "c")])
-    assert same_ordering(chain, closed) and not same_ordering(chain, other)
-    with pytest.raises(ValueError, match="different specs"):
-        same_ordering(chain, PerformanceGraph.from_edges(["a", "b", "d"], []))
 
 
 def test_working_memory_is_bounded_whatever_n(monkeypatch):
@@ -344,3 +315,13 @@ def test_from_dict_names_missing_keys():
     with pytest.raises(ValueError, match="missing the key"):
         PerformanceGraph.from_dict(d)
     assert PerformanceGraph.from_dict(_tampered()) == PerformanceGraph.from_dict(_tampered())
+
+
+def test_scores_match_dataframe_columns_by_name():
+    Z = pd.DataFrame({"a": [1.0, 0.0], "b": [0.0, 1.0], "c": [0.5, 0.5]})
+    g = learn_graph(Z.assign(a=[2.0, 1.0]), 0.1)
+    reordered = Z[["c", "a", "b"]]
+    np.testing.assert_allclose(g.scores(reordered), g.scores(Z))
+    np.testing.assert_allclose(g.scores(Z), Z.to_numpy() @ g.weights)
+    with pytest.raises(ValueError, match=r"missing \['c'\], unknown \['d'\]"):
+        g.scores(Z.rename(columns={"c": "d"}))

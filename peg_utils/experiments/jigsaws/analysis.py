@@ -14,8 +14,9 @@ import networkx as nx
 import numpy as np
 import pandas as pd
 
+from peg_utils.analysis import bootstrap_edges as core_bootstrap
 from peg_utils.analysis import compare_edges
-from peg_utils.peglearn import PerformanceGraph, learn_graph, local_graph, reduce_graph
+from peg_utils.peglearn import PerformanceGraph, learn_graph, reduce_graph
 from peg_utils.repro import select_config
 
 from .data import CRITERIA, SKILLS
@@ -85,45 +86,8 @@ def comparison_table(learned: Mapping, reference: Mapping) -> pd.DataFrame:
 
 
 def bootstrap_edges(Z, eps: float = EPS, n_boot: int = 1000, seed=0, clusters=None) -> np.ndarray:
-    """Edges of the graph learned on each of ``n_boot`` bootstrap resamples of the rows of Z.
-
-    Vectorised: Alg. 1 is run once per row; a resample's mean graph (Alg. 2, lines 2-3) is the
-    count-weighted mean of the rows' local graphs, then the reduction of lines 4-8 is applied to
-    all resamples at once. Identical to `learn_graph` on each resample (tested).
-
-    Parameters
-    ----------
-    Z : array-like or DataFrame, shape (m, n)
-    eps : float
-    n_boot : int
-    seed : int or numpy Generator
-    clusters : array-like of length m, optional
-        Resample whole clusters (e.g. surgeons) with replacement instead of single rows.
-
-    Returns
-    -------
-    ndarray of bool, shape (n_boot, n, n)
-        ``out[b, i, j]``: edge i -> j in resample b.
-    """
-    graph = learn_graph(Z, eps)  # validates Z and eps
-    arr = np.asarray(getattr(Z, "to_numpy", lambda: Z)(), dtype=float)
-    m, n = arr.shape
-    if not isinstance(n_boot, int | np.integer) or n_boot < 1:
-        raise ValueError(f"n_boot must be a positive integer, got {n_boot!r}")
-    rng = np.random.default_rng(seed)
-    if clusters is None:
-        inverse, k = np.arange(m), m
-    else:
-        labels = np.asarray(clusters)
-        if labels.shape != (m,):
-            raise ValueError(f"clusters must have one label per row ({m}), got shape {labels.shape}")
-        _, inverse = np.unique(labels, return_inverse=True)
-        k = int(inverse.max()) + 1
-    picks = rng.integers(0, k, size=(n_boot, k)) + k * np.arange(n_boot)[:, None]
-    weights = np.bincount(picks.ravel(), minlength=n_boot * k).reshape(n_boot, k)[:, inverse]
-    local = np.stack([local_graph(row, graph.eps) for row in arr]).reshape(m, n * n)
-    mean = (weights @ local / weights.sum(axis=1, keepdims=True)).reshape(n_boot, n, n)
-    return reduce_graph(mean, graph.eps) > 0
+    """`analysis.bootstrap_edges` for the notebook: the (n_boot, n, n) edge indicator of each resample."""
+    return core_bootstrap(Z, eps, n_boot, seed, clusters).present
 
 
 def bootstrap_summary(boot: np.ndarray, graph: PerformanceGraph) -> dict:

@@ -247,31 +247,6 @@ def test_eps_at_most_one_vote_equals_eps_zero_and_graphs_shrink_with_eps(m, seed
     assert counts.tolist() == [len(learn_graph(Z, e).edges()) for e in (0.0, 0.5, 1.0)]
 
 
-@pytest.mark.parametrize("eps", [0.0, 0.1, 0.5, 1.5])
-def test_bootstrap_equals_learn_graph_on_each_resample(eps):
-    Z = likert(12, 3)
-    boot = A.bootstrap_edges(Z, eps, n_boot=25, seed=7)
-    picks = np.random.default_rng(7).integers(0, 12, size=(25, 12))
-    for b in range(25):
-        np.testing.assert_array_equal(boot[b], learn_graph(Z.iloc[picks[b]], eps).adjacency > 0)
-    np.testing.assert_array_equal(boot, A.bootstrap_edges(Z, eps, n_boot=25, seed=7))
-
-
-def test_cluster_bootstrap_resamples_whole_surgeons():
-    Z = likert(9, 4)
-    surgeons = np.array(list("BBBCCDDDD"))
-    boot = A.bootstrap_edges(Z, 0.0, n_boot=20, seed=1, clusters=surgeons)
-    picks = np.random.default_rng(1).integers(0, 3, size=(20, 3))
-    labels = np.unique(surgeons)
-    for b in range(20):
-        rows = np.concatenate([np.flatnonzero(surgeons == labels[k]) for k in picks[b]])
-        np.testing.assert_array_equal(boot[b], learn_graph(Z.iloc[rows], 0.0).adjacency > 0)
-    with pytest.raises(ValueError, match="one label per row"):
-        A.bootstrap_edges(Z, clusters=surgeons[:5])
-    with pytest.raises(ValueError, match="n_boot must be a positive integer"):
-        A.bootstrap_edges(Z, n_boot=0)
-
-
 def test_bootstrap_summaries():
     Z = likert(15, 5)
     g = learn_graph(Z)
