@@ -24,6 +24,19 @@ def layered_positions(graph: nx.DiGraph) -> dict:
     return pos
 
 
+def _blocked(edge, pos, clearance: float = 0.3) -> bool:
+    """Whether the straight segment of ``edge`` passes within ``clearance`` of another node."""
+    p, q = np.asarray(pos[edge[0]], float), np.asarray(pos[edge[1]], float)
+    d = q - p
+    for node, xy in pos.items():
+        if node in edge:
+            continue
+        t = np.clip(np.dot(np.asarray(xy) - p, d) / max(np.dot(d, d), 1e-12), 0.0, 1.0)
+        if np.linalg.norm(np.asarray(xy) - (p + t * d)) < clearance:
+            return True
+    return False
+
+
 def draw_dag(graph: PerformanceGraph | nx.DiGraph, ax=None, title: str | None = None,
              edge_labels: bool = True, node_weights: bool = True, decimals: int = 2,
              highlight: Sequence[tuple[str, str]] = (), node_size: int = 1300, pos: dict | None = None):
@@ -62,8 +75,9 @@ def draw_dag(graph: PerformanceGraph | nx.DiGraph, ax=None, title: str | None = 
     nx.draw_networkx_nodes(g, pos, ax=ax, node_color=NODE_COLOR, edgecolors=EDGE_COLOR,
                            linewidths=1.5, node_size=node_size)
     nx.draw_networkx_labels(g, pos, labels=labels, ax=ax, font_size=8)
-    # An edge skipping layers would run straight through the nodes between; bend it by its span.
-    bends = {e: 0.08 + 0.3 * max(0, round(abs(pos[e[0]][1] - pos[e[1]][1])) - 1) for e in g.edges}
+    # An edge skipping layers that would run through a node between is bent by its span.
+    bends = {e: 0.08 + 0.3 * max(0, round(abs(pos[e[0]][1] - pos[e[1]][1])) - 1) if _blocked(e, pos) else 0.08
+             for e in g.edges}
     red = {tuple(e) for e in highlight}
     weights = nx.get_edge_attributes(g, "weight")
     for rad in sorted(set(bends.values())):

@@ -30,3 +30,12 @@ def test_draw_dag_accepts_explicit_positions():
     pos = {"phi1": (0, 1), "phi2": (1, 0), "phi3": (-1, 0)}
     ax = draw_dag(g, pos=pos, edge_labels=False)
     assert ax.get_xlim() == (-1.8, 1.8)
+
+
+def test_a_layer_skipping_edge_bends_only_around_a_node_in_its_way():
+    from peg_utils.plotting import _blocked
+
+    pos = {"a": (0.0, 0.0), "b": (-0.5, -1.0), "c": (0.5, -1.0), "d": (0.0, -2.0)}
+    assert not _blocked(("a", "d"), pos)  # passes between b and c
+    pos["b"] = (0.1, -1.0)
+    assert _blocked(("a", "d"), pos)  # b sits on the straight line
