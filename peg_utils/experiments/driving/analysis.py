@@ -136,16 +136,15 @@ def pairwise_bonferroni(scores: pd.DataFrame) -> pd.DataFrame:
 
 
 def batch_orderings(survey: pd.DataFrame, pegl: Mapping[int, np.ndarray]) -> pd.DataFrame:
-    """Per batch and spec: users' mean stated priority and overall rating (with SE) and PeGLearn's level,
-    all mapped linearly from the 1..3 scale to [0, 3] (App. "CARLA-AMT Survey", batch summaries)."""
+    """Per batch and spec, on the questionnaire's own 1..3 scales: users' mean stated priority
+    (importance) and overall rating (performance), each with its SE, and PeGLearn's level
+    (App. "CARLA-AMT Survey", batch summaries)."""
     rows = []
     for b, g in survey.groupby("batch"):
         for k, s in enumerate(SPECS):
             prio, over = g[f"priority_{s}"], g[f"overall_{s}"]
-            rows.append({"batch": b, "spec": s,
-                         "user_priority": 1.5 * (prio.mean() - 1), "user_priority_se": 1.5 * prio.sem(),
-                         "user_overall": 1.5 * (over.mean() - 1), "user_overall_se": 1.5 * over.sem(),
-                         "auto": 1.5 * (pegl[b][k] - 1)})
+            rows.append({"batch": b, "spec": s, "user_priority": prio.mean(), "user_priority_se": prio.sem(),
+                         "user_overall": over.mean(), "user_overall_se": over.sem(), "auto": float(pegl[b][k])})
     return pd.DataFrame(rows)
 
 

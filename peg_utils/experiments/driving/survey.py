@@ -152,6 +152,13 @@ def save_survey(df: pd.DataFrame, path, overwrite: bool = False) -> Path:
     return path
 
 
+#: Seed of the committed simulated study (data/survey/simulated_study.csv): the paper's survey date,
+#: fixed before simulating.
+STUDY_SEED = 20220110
+#: Where the simulated priorities come from (see `StudyModel.priorities`).
+PRIORITY_MODELS = ("perceived", "inverse", "random")
+
+
 @dataclass(frozen=True)
 class StudyModel:
     """Generative model of the simulated study; parameters fixed a priori (not fitted to the paper).
@@ -168,6 +175,11 @@ class StudyModel:
       the higher its priority, and specs within ``tie_margin`` Likert points share a level (the
       eq. 2 weights of Alg. 1 applied to L with eps = tie_margin); with probability
       ``p_random_priority`` the participant instead answers uniformly among the 27 assignments;
+    - ``priorities`` chooses where the stated priorities come from: ``"perceived"`` (the rule
+      above, the main model), ``"inverse"`` (they depend on the videos, but the *worse* a spec
+      was perceived to be performed, the higher its priority: "fix the weakest first", the
+      opposite of PeGLearn's ordering) or ``"random"`` (the null model: uniform over the 27
+      assignments, independent of the videos);
     - attention: ``n_attention_fail`` participants, drawn uniformly, give a wrong colour;
     - demographics: age ~ N(age_mean, age_sd) rounded and clipped to ``age_range``; years of
       driving = age minus a licence age uniform in ``licence_age``; gender with ``p_gender``;
@@ -184,6 +196,7 @@ class StudyModel:
     noise_sd: float = 0.3
     tie_margin: float = 0.5
     p_random_priority: float = 0.2
+    priorities: str = "perceived"
     age_mean: float = 41.0
     age_sd: float = 12.0
     age_range: tuple[int, int] = (22, 79)
@@ -195,6 +208,8 @@ class StudyModel:
             raise ValueError(f"need n_per_batch >= 1 and 0 <= n_attention_fail <= all participants: {self}")
         if min(self.bias_sd, self.noise_sd, self.tie_margin) < 0 or not 0 <= self.p_random_priority <= 1:
             raise ValueError(f"SDs and tie_margin must be >= 0 and p_random_priority in [0, 1]: {self}")
+        if self.priorities not in PRIORITY_MODELS:
+            raise ValueError(f"priorities must be one of {PRIORITY_MODELS}, got {self.priorities!r}")
         if len(self.p_gender) != len(GENDERS) or not np.isclose(sum(self.p_gender), 1):
             raise ValueError(f"p_gender needs {len(GENDERS)} probabilities summing to 1, got {self.p_gender}")
 
@@ -234,8 +249,9 @@ def simulate_study(video_scores: Mapping[int, np.ndarray], model: StudyModel | N
     perceived = Z[batch - 1] + bias + rng.normal(0.0, model.noise_sd, (n, N_VIDEOS, len(SPECS)))
     likert = np.clip(np.rint(3 + 2 * perceived), 1, 5).astype(int)
     overall = np.clip(np.rint(2 + perceived.mean(axis=1)), 1, 3).astype(int)
-    priority = rank_levels(likert.mean(axis=1), model.tie_margin)
-    careless = rng.random(n) < model.p_random_priority
+    sign = -1.0 if model.priorities == "inverse" else 1.0
+    priority = rank_levels(sign * likert.mean(axis=1), model.tie_margin)
+    careless = rng.random(n) < (1.0 if model.priorities == "random" else model.p_random_priority)
     priority[careless] = rng.integers(1, 4, (int(careless.sum()), len(SPECS)))
     answer = np.full(n, ATTENTION_ANSWER, dtype=object)
     failed = rng.choice(n, model.n_attention_fail, replace=False)

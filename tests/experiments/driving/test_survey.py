@@ -132,7 +132,7 @@ def test_committed_simulated_study_matches_the_seed():
     Z = dd.scores(demos).to_numpy()
     videos = {b: Z[meta["batch"].to_numpy() == b] for b in sv.BATCHES}
     committed = sv.load_survey(SIMULATED, drop_failed=False)
-    assert committed.equals(sv.validate_survey(sv.simulate_study(videos, seed=2022)))
+    assert committed.equals(sv.validate_survey(sv.simulate_study(videos, seed=sv.STUDY_SEED)))
 
 
 def test_attentive_noiseless_participants_state_the_videos_ordering():
@@ -290,4 +290,73 @@ def test_tiny_real_format_csv_runs_through_the_whole_analysis():
     assert res["cell_means"].loc["PH", 1] == pytest.approx(ph1)
     summary = sa.batch_orderings(kept, pegl)
     cols = ["user_priority", "user_overall", "auto"]
-    assert len(summary) == 9 and summary[cols].stack().between(0, 3).all()
+    assert len(summary) == 9 and summary[cols].stack().between(1, 3).all()  # the questionnaire's 1..3 scales
+    first = summary.iloc[0]
+    assert first["user_priority"] == kept.loc[kept["batch"] == first["batch"], f"priority_{first['spec']}"].mean()
+
+
+# ---- can the analysis fail? null models, Monte Carlo, power, repeated measures ----
+
+def _agents():
+    from peg_utils.experiments.driving import demos as dd
+    from peg_utils.peglearn import learn_graph
+
+    meta, demos = dd.load()
+    Z = dd.scores(demos)
+    Zb = {b: Z[meta["batch"].to_numpy() == b] for b in sv.BATCHES}
+    pegl = {b: sa.peglearn_levels(learn_graph(Zb[b], 0.1)) for b in sv.BATCHES}
+    kmsvm = {b: bl.kmeans_svm_levels(Zb[b].to_numpy(), k=2)[0] for b in sv.BATCHES}
+    return {b: Zb[b].to_numpy() for b in sv.BATCHES}, pegl, kmsvm
+
+
+def test_fast_type3_F_equals_the_statsmodels_anova(study):
+    from peg_utils.experiments.driving import montecarlo as mc
+
+    videos, pegl, kmsvm = _agents()
+    scores = sa.hamming_scores(sv.load_survey(study), pegl, kmsvm, np.random.default_rng(0))
+    table = sa.anova_table(scores)
+    for term in ("agent", "batch", "agent:batch"):
+        F, p, df, df_res = mc.type3_F(scores, term)
+        assert F == pytest.approx(table.loc[term, "F"], rel=1e-9) and p == pytest.approx(table.loc[term, "p"], rel=1e-6)
+        assert (df, df_res) == (table.loc[term, "df"], table.loc["Residual", "df"])
+    stats_ = mc.study_statistics(scores)
+    means = sa.marginal_means(scores)["mean"]
+    assert all(stats_[a] == pytest.approx(means[a]) for a in sa.AGENTS)
+
+
+def test_the_analysis_can_fail_null_and_inverse_models_reject_rarely():
+    from peg_utils.experiments.driving import montecarlo as mc
+
+    videos, pegl, kmsvm = _agents()
+    rates = {p: mc.rejection_rates(mc.monte_carlo(videos, pegl, kmsvm, sv.StudyModel(priorities=p), 40, seed=7))
+             for p in sv.PRIORITY_MODELS}
+    assert rates["perceived"]["H1"] > 0.9          # the main model agrees with PeGLearn by construction
+    assert rates["random"]["H1"] <= 0.15           # the null: PH and RH are both 2/3 in expectation
+    assert rates["inverse"]["H1"] <= 0.1           # people who prioritise the weakest spec disagree with PeGLearn
+
+
+def test_paper_design_scores_hit_the_paper_means_and_power_matches_statsmodels():
+    from statsmodels.stats.power import FTestPowerF2
+
+    from peg_utils.experiments.driving import montecarlo as mc
+
+    scores = pd.concat([mc.paper_design_scores(np.random.default_rng(k)) for k in range(30)])
+    means = scores.groupby("agent")["score"].mean()
+    for a in sa.AGENTS:
+        assert means[a] == pytest.approx(sa.PAPER_MEANS[a], abs=0.01)
+    one = mc.paper_design_scores(np.random.default_rng(0))
+    assert len(one) == 438 and one["participant_id"].nunique() == 146
+    for eta2 in (0.01, 0.03, 0.139):
+        f2 = eta2 / (1 - eta2)
+        ref = FTestPowerF2().power(effect_size=f2, df_num=2, df_denom=429, alpha=0.05)  # lambda = f2 (2 + 429 + 1)
+        assert mc.analytic_power(eta2, n_obs=432) == pytest.approx(ref, rel=1e-9)
+
+
+def test_repeated_measures_sees_agent_within_participants():
+    from peg_utils.experiments.driving import montecarlo as mc
+
+    scores = mc.paper_design_scores(np.random.default_rng(1))
+    out = mc.repeated_measures_agent_test(scores)
+    assert out["df"] == (2, 290) and out["p_agent"] < 0.001
+    flat = mc.paper_design_scores(np.random.default_rng(1), means=dict.fromkeys(sa.AGENTS, 0.6))  # no agent effect
+    assert mc.repeated_measures_agent_test(flat)["p_agent"] > 0.01

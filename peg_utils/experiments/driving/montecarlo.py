@@ -1,0 +1,132 @@
+"""Can the user-study analysis fail? Many simulated studies per generative model, power, a mixed model.
+
+- `study_statistics`: what one study reports (F and p of the agent effect, the marginal means
+  PH / KH / RH, and whether H1 "PH < RH" and H2 "PH < KH" are accepted: Bonferroni p < alpha
+  with the difference in the right direction). The type III F is computed with numpy least
+  squares, equal to `analysis.anova_table` (tested), so hundreds of studies take seconds.
+- `monte_carlo`: that, over ``n_studies`` seeded simulated studies of one `StudyModel`: under the
+  null model (priorities independent of the videos) the rejection rates are false-positive rates.
+- `paper_design_scores` and `analytic_power`: the paper's design (146 participants, 3 agents,
+  3 batches) with Hamming scores drawn so that their expected marginal means are the paper's,
+  and the power of its agent test at the paper's effect size (noncentral F).
+- `repeated_measures_agent_test`: agent as a within-participant factor (a repeated-measures
+  ANOVA), a check of the two-way ANOVA's assumption that one person's three scores are independent.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from .analysis import AGENTS, hamming_scores
+from .survey import BATCHES, StudyModel, load_survey, simulate_study
+
+ALPHA = 0.05
+
+
+def _design(scores: pd.DataFrame) -> tuple[np.ndarray, dict[str, slice]]:
+    """Sum-coded design of ``score ~ agent * batch``: columns and the slice of each term."""
+    a = pd.Categorical(scores["agent"], categories=list(AGENTS))
+    b = pd.Categorical(scores["batch"], categories=list(BATCHES))
+    A = np.eye(len(AGENTS))[a.codes]
+    B = np.eye(len(BATCHES))[b.codes]
+    A = A[:, :-1] - A[:, [-1]]  # sum-to-zero coding: the last level is minus the others
+    B = B[:, :-1] - B[:, [-1]]
+    AB = (A[:, :, None] * B[:, None, :]).reshape(len(scores), -1)
+    X = np.column_stack([np.ones(len(scores)), A, B, AB])
+    k_a, k_b = A.shape[1], B.shape[1]
+    return X, {"agent": slice(1, 1 + k_a), "batch": slice(1 + k_a, 1 + k_a + k_b),
+               "agent:batch": slice(1 + k_a + k_b, None)}
+
+
+def _rss(X: np.ndarray, y: np.ndarray) -> float:
+    beta, *_ = np.linalg.lstsq(X, y, rcond=None)
+    r = y - X @ beta
+    return float(r @ r)
+
+
+def type3_F(scores: pd.DataFrame, term: str = "agent") -> tuple[float, float, int, int]:
+    """Type III F test of one term of ``score ~ agent * batch``: (F, p, df_term, df_resid)."""
+    X, terms = _design(scores)
+    y = scores["score"].to_numpy(dtype=float)
+    rss_full = _rss(X, y)
+    keep = np.ones(X.shape[1], dtype=bool)
+    keep[terms[term]] = False
+    df_term, df_res = int((~keep).sum()), len(y) - X.shape[1]
+    F = ((_rss(X[:, keep], y) - rss_full) / df_term) / (rss_full / df_res)
+    return F, float(stats.f.sf(F, df_term, df_res)), df_term, df_res
+
+
+def study_statistics(scores: pd.DataFrame, alpha: float = ALPHA) -> dict:
+    """F and p of the agent effect, the marginal means, and the verdicts on H1 (PH < RH) and H2
+    (PH < KH): Bonferroni-adjusted (x3) t tests on the estimated marginal means."""
+    F, p, _, df = type3_F(scores)
+    X, _ = _design(scores)
+    mse = _rss(X, scores["score"].to_numpy(dtype=float)) / df
+    cells = scores.groupby(["agent", "batch"])["score"].agg(["mean", "size"])
+    means = {a: cells.loc[a, "mean"].mean() for a in AGENTS}
+    var = {a: mse * (1.0 / cells.loc[a, "size"]).sum() / len(BATCHES) ** 2 for a in AGENTS}
+    out = {"F_agent": F, "p_agent": p, **means}
+    for h, other in (("H1", "RH"), ("H2", "KH")):
+        t = (means["PH"] - means[other]) / np.sqrt(var["PH"] + var[other])
+        p_bonf = min(1.0, 3 * 2 * stats.t.sf(abs(t), df))
+        out[f"{h}_accepted"] = bool(t < 0 and p_bonf < alpha)
+    return out
+
+
+def monte_carlo(video_scores, pegl, kmsvm, model: StudyModel, n_studies: int = 500, seed: int = 0,
+                alpha: float = ALPHA) -> pd.DataFrame:
+    """`study_statistics` of ``n_studies`` simulated studies (study k: ``simulate_study(seed=seed + k)``
+    and random orderings from ``default_rng(seed + k)``), one row each."""
+    rows = []
+    for k in range(int(n_studies)):
+        kept = load_survey(simulate_study(video_scores, model, seed=seed + k))
+        scores = hamming_scores(kept, pegl, kmsvm, np.random.default_rng(seed + k))
+        rows.append({"study": k, **study_statistics(scores, alpha)})
+    return pd.DataFrame(rows)
+
+
+def rejection_rates(runs: pd.DataFrame, alpha: float = ALPHA) -> dict:
+    """Fraction of studies with p_agent < alpha, H1 accepted and H2 accepted (with n)."""
+    return {"n": len(runs), "agent_effect": float((runs["p_agent"] < alpha).mean()),
+            "H1": float(runs["H1_accepted"].mean()), "H2": float(runs["H2_accepted"].mean())}
+
+
+def paper_design_scores(rng: np.random.Generator, n_per_batch=(49, 49, 48), means=None) -> pd.DataFrame:
+    """Hamming scores of the paper's design whose expected marginal means are ``means`` (default
+    the paper's .475 / .724 / .660): each of the 3 specs disagrees independently with probability
+    equal to the mean, so a score is Binomial(3, mean) / 3. Participants' agents are independent."""
+    from .analysis import PAPER_MEANS
+
+    means = PAPER_MEANS if means is None else means
+    rows = []
+    pid = 0
+    for b, n in zip(BATCHES, n_per_batch):
+        for _ in range(n):
+            pid += 1
+            for a in AGENTS:
+                rows.append({"participant_id": f"S{pid:03d}", "batch": b, "agent": a,
+                             "score": rng.binomial(3, means[a]) / 3})
+    return pd.DataFrame(rows)
+
+
+def analytic_power(partial_eta2: float, df_term: int = 2, df_resid: int = 429, n_obs: int = 438,
+                   alpha: float = ALPHA) -> float:
+    """Power of the F test of a term with this partial eta^2 (Cohen's f^2 = eta^2 / (1 - eta^2),
+    noncentrality f^2 * n_obs as G*Power computes it): 1 - ncf.cdf(F_crit)."""
+    f2 = partial_eta2 / (1.0 - partial_eta2)
+    crit = stats.f.ppf(1 - alpha, df_term, df_resid)
+    return float(stats.ncf.sf(crit, df_term, df_resid, f2 * n_obs))
+
+
+def repeated_measures_agent_test(scores: pd.DataFrame) -> dict:
+    """Repeated-measures ANOVA of the agent effect (statsmodels ``AnovaRM``): each participant scores
+    all three agents, so agent is a within-participant factor; participants' overall level is taken
+    out instead of treating the three scores of one person as independent (batch, between
+    participants, is left to the two-way ANOVA)."""
+    from statsmodels.stats.anova import AnovaRM
+
+    table = AnovaRM(scores, depvar="score", subject="participant_id", within=["agent"]).fit().anova_table
+    row = table.loc["agent"]
+    return {"F": float(row["F Value"]), "df": (int(row["Num DF"]), int(row["Den DF"])), "p_agent": float(row["Pr > F"])}
