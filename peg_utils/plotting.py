@@ -115,15 +115,17 @@ def reward_heatmap(values: np.ndarray, extent: Sequence[float], ax=None, title: 
 
 
 def bar_chart(groups: Sequence[str], series: dict[str, Sequence[float]], ax=None, errors=None,
-              ylabel: str = "", title: str | None = None):
-    """Grouped bars: one group per entry of ``groups``, one bar per series (optional error bars)."""
+              ylabel: str = "", title: str | None = None, colors: dict[str, str] | None = None):
+    """Grouped bars: one group per entry of ``groups``, one bar per series (optional error bars;
+    ``colors`` maps a series to its colour, so a quantity keeps its colour across panels)."""
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 3.5))
     width = 0.8 / max(len(series), 1)
     x = np.arange(len(groups))
     for k, (name, vals) in enumerate(series.items()):
         yerr = None if errors is None else errors.get(name)
-        ax.bar(x + (k - (len(series) - 1) / 2) * width, vals, width, label=name, yerr=yerr, capsize=3)
+        ax.bar(x + (k - (len(series) - 1) / 2) * width, vals, width, label=name, yerr=yerr, capsize=3,
+               color=(colors or {}).get(name))
     ax.set_xticks(x, groups)
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=8)
