@@ -201,7 +201,8 @@ def _check_outputs(outputs: dict[str, Path | None], force: bool) -> None:
     for flag, path in given.items():
         folder = path.parent
         if path.is_dir():
-            raise InputError(f"{flag} {path} is a folder; give a file name, e.g. {path / 'graph' }{path.suffix or ''}")
+            example = path / ("graph.json" if flag == "--out" else "graph.png")
+            raise InputError(f"{flag} {path} is a folder; give a file name, e.g. {example}")
         if not folder.exists():
             raise InputError(f"{flag} {path}: the folder {folder} does not exist; create it first (mkdir -p {folder})")
         if not folder.is_dir():
