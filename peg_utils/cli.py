@@ -184,14 +184,6 @@ def graph_document(graph, path: Path, Z: np.ndarray, method: str, scale, boot=No
     return doc
 
 
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
 def _check_outputs(outputs: dict[str, Path | None], force: bool) -> None:
     """Every output path is usable before any work is done (one error line names path and fix)."""
     given = {flag: p for flag, p in outputs.items() if p is not None}

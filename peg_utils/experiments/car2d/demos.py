@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from peg_utils.experiments.shared import record_files, verify_files
-from peg_utils.repro import ROOT, refuse_overwrite
+from peg_utils.experiments.shared import record_files, replace_folder_files, verify_files
+from peg_utils.repro import ROOT
 
 from . import env as car2d
 
@@ -129,12 +129,7 @@ def save(demos: list[pd.DataFrame], out: Path, styles=STYLES, force: bool = Fals
     """Write the demos, their metadata and their STL scores under ``out``; refuse to overwrite."""
     from .experiment import score_demos
 
-    out = Path(out)
-    existing = sorted(out.glob("demo_*.csv"))
-    refuse_overwrite(existing, force)
-    out.mkdir(parents=True, exist_ok=True)
-    for stale in existing:
-        stale.unlink()
+    out = replace_folder_files(out, "demo_*.csv", force)
     paths = []
     for k, frame in enumerate(demos):
         paths.append(out / f"demo_{k}.csv")

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from peg_utils.experiments.shared import record_files, verify_files
+from peg_utils.experiments.shared import record_files, replace_folder_files, verify_files
 from peg_utils.repro import ROOT, refuse_overwrite
 
 from .env import DT, MirNavEnv
@@ -122,12 +122,7 @@ def select_demos(checkpoints: list[tuple[int, Path]], n_per_kind: int = N_PER_KI
 
 def save(demos: list[dict], out: Path, meta: dict, force: bool = False) -> list[Path]:
     """Write ``demo_<k>.npz`` and ``demos.json`` under ``out``; refuse to overwrite without ``force``."""
-    out = Path(out)
-    existing = sorted(out.glob("demo_*.npz"))
-    refuse_overwrite(existing, force)
-    out.mkdir(parents=True, exist_ok=True)
-    for stale in existing:
-        stale.unlink()
+    out = replace_folder_files(out, "demo_*.npz", force)
     paths, index = [], []
     for k, d in enumerate(demos):
         paths.append(out / f"demo_{k:02d}.npz")
