@@ -77,7 +77,7 @@ def read_scores(path: Path, id_column: bool = False) -> tuple[list[str], np.ndar
     if not rows:
         raise InputError(f"{path} is empty: expected a header row of spec names and one row per demonstration")
     header = [h.strip() for h in rows[0]]
-    if all(_is_number(h) for h in header if h):
+    if any(header) and all(_is_number(h) for h in header if h):
         raise InputError(f"{path}: the first row ({', '.join(rows[0][:4])}{', ...' if len(header) > 4 else ''}) "
                          "is numbers, not spec names; add a header row of spec names")
     skip = 1 if id_column or header[0].lower() in ID_HEADERS else 0

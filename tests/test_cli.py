@@ -138,6 +138,7 @@ def test_png_failure_writes_nothing(tmp_path, capsys, monkeypatch):
 @pytest.mark.parametrize("text, match", [
     ("1,2,3\n4,5,6\n", "add a header row"),
     ("a,b,\n1,2,3\n", "column 3 of the header is blank"),
+    ("id,,\nd1,2,3\n", "column 2 of the header is blank"),
     ("id,a,a\nd1,1,2\n", "duplicated: ['a']"),
 ])
 def test_header_problems_are_named(tmp_path, capsys, text, match):
