@@ -1,4 +1,4 @@
-"""Throughput of `MirNavEnv` (issue 6's speed target: >= 10,000 env steps/s on one core).
+"""Throughput of `MirNavEnv` (our speed target: >= 10,000 env steps/s on one core).
 
 One process, one env, one thread (PyBullet ``DIRECT`` runs in the calling thread): seeded uniform
 random actions for ``steps`` steps, resetting whenever an episode terminates or is truncated. The

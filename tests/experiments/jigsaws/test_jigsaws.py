@@ -1,8 +1,9 @@
 """JIGSAWS ratings: the loader (release format, malformed files), the synthetic sample, the data-source
-choice, the analysis helpers, the paper transcription in notebook 05 and - when the licensed files are at
-``../shared/jigsaws`` - the real data (skipped cleanly otherwise)."""
+choice, the analysis helpers, the paper transcription in notebook 05 and - when the licensed release files
+are available (``JIGSAWS_DIR``) - the real data (skipped cleanly otherwise)."""
 
 import ast
+import os
 import json
 import subprocess
 import sys
@@ -22,7 +23,7 @@ from peg_utils.experiments.jigsaws import data as J
 from peg_utils.peglearn import dag_weights, learn_graph
 
 ROOT = Path(__file__).resolve().parents[3]
-REAL_DIR = ROOT.parent / "shared" / "jigsaws"
+REAL_DIR = Path(os.environ.get("JIGSAWS_DIR") or ROOT.parent / "shared" / "jigsaws")
 NOTEBOOK = ROOT / "notebooks" / "05_jigsaws.ipynb"
 SYNTHETIC_TRIALS = {"Knot_Tying": 38, "Needle_Passing": 36, "Suturing": 38}
 real = pytest.mark.skipif(not all((REAL_DIR / f"meta_file_{t}.txt").is_file() for t in J.TASKS),
@@ -320,7 +321,7 @@ def test_real_files_trial_counts():
 
 @real
 def test_real_knot_tying_graphs_agree_with_the_paper():
-    """Issue 3: at the notebook's eps, >= 56 of the figure's 58 edges (we get 57: one reversed, one extra)."""
+    """Our target: at the notebook's eps, >= 56 of the paper figure's 58 edges (we get 57: one reversed, one extra)."""
     graphs = A.level_graphs(J.load_task(REAL_DIR, "Knot_Tying"), A.EPS)
     table = A.comparison_table(graphs, paper_edges())
     assert table.loc["total", "reference_edges"] == 58
