@@ -3,8 +3,8 @@ choice, the analysis helpers, the paper transcription in notebook 05 and - when 
 are available (``JIGSAWS_DIR``) - the real data (skipped cleanly otherwise)."""
 
 import ast
-import os
 import json
+import os
 import subprocess
 import sys
 import tempfile
