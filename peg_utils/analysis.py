@@ -22,12 +22,13 @@ class EdgeBootstrap:
         The graph learned on all demonstrations.
     present : ndarray of bool, shape (n_resamples, n, n)
         ``present[b, i, j]``: edge i -> j in resample b.
-    seed : int
+    seed : int or None
+        The seed, when an int was given (None for a numpy Generator).
     """
 
     graph: PerformanceGraph
     present: np.ndarray
-    seed: int
+    seed: int | None
 
     @property
     def frequency(self) -> np.ndarray:
@@ -88,7 +89,8 @@ def bootstrap_edges(Z, eps: float = 0.0, n_resamples: int = 1000, seed=0, cluste
     counts = np.bincount(picks.ravel(), minlength=n_resamples * k).reshape(n_resamples, k)[:, inverse]
     local = np.stack([local_graph(row, graph.eps) for row in arr]).reshape(m, n * n)
     mean = (counts @ local / counts.sum(axis=1, keepdims=True)).reshape(n_resamples, n, n)
-    return EdgeBootstrap(graph, reduce_graph(mean, graph.eps) > 0, seed if isinstance(seed, int) else -1)
+    given = int(seed) if isinstance(seed, int | np.integer) else None
+    return EdgeBootstrap(graph, reduce_graph(mean, graph.eps) > 0, given)
 
 
 def compare_edges(learned, reference) -> dict:

@@ -234,10 +234,11 @@ def _render_png(graph, title: str, suffix: str, uncertain=(), min_frequency: flo
 
     from . import plotting
 
-    g = graph.to_networkx()
+    full = graph.to_networkx()
+    g = full
     if hasse:
-        g = nx.transitive_reduction(g)
-        g.add_weighted_edges_from((u, v, graph.to_networkx()[u][v]["weight"]) for u, v in g.edges)
+        g = nx.transitive_reduction(full)
+        g.add_weighted_edges_from((u, v, full[u][v]["weight"]) for u, v in g.edges)
     layers = list(nx.topological_generations(g)) or [[]]
     longest = max((len(s) for s in graph.specs), default=4)
     fig, ax = plt.subplots(figsize=(max(4.5, 2.0 * max(len(layer) for layer in layers)), max(3.5, 1.8 * len(layers))))

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -15,8 +16,11 @@ from peg_utils.repro import atomic_write, refuse_overwrite
 def wrap_angle(a):
     """Wrap angle(s) in radians to [-pi, pi) (robo-gym's ``normalize_angle_rad`` convention).
 
-    Returns a numpy float for a scalar, an array for an array.
+    A Python float stays a float (plain arithmetic: the MiR env wraps two scalars every step);
+    anything else is handled as an array. Both give the same values.
     """
+    if isinstance(a, float):
+        return (a + math.pi) % (2 * math.pi) - math.pi
     return (np.asarray(a, dtype=float) + np.pi) % (2 * np.pi) - np.pi
 
 

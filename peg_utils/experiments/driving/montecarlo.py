@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from .analysis import AGENTS, hamming_scores
+from .analysis import AGENTS, PAPER_MEANS, hamming_scores
 from .survey import BATCHES, StudyModel, load_survey, simulate_study
 
 ALPHA = 0.05
@@ -46,11 +46,7 @@ def _rss(X: np.ndarray, y: np.ndarray) -> float:
     return float(r @ r)
 
 
-def type3_F(scores: pd.DataFrame, term: str = "agent") -> tuple[float, float, int, int]:
-    """Type III F test of one term of ``score ~ agent * batch``: (F, p, df_term, df_resid)."""
-    X, terms = _design(scores)
-    y = scores["score"].to_numpy(dtype=float)
-    rss_full = _rss(X, y)
+def _type3(X, terms, y, term: str, rss_full: float) -> tuple[float, float, int, int]:
     keep = np.ones(X.shape[1], dtype=bool)
     keep[terms[term]] = False
     df_term, df_res = int((~keep).sum()), len(y) - X.shape[1]
@@ -58,12 +54,21 @@ def type3_F(scores: pd.DataFrame, term: str = "agent") -> tuple[float, float, in
     return F, float(stats.f.sf(F, df_term, df_res)), df_term, df_res
 
 
+def type3_F(scores: pd.DataFrame, term: str = "agent") -> tuple[float, float, int, int]:
+    """Type III F test of one term of ``score ~ agent * batch``: (F, p, df_term, df_resid)."""
+    X, terms = _design(scores)
+    y = scores["score"].to_numpy(dtype=float)
+    return _type3(X, terms, y, term, _rss(X, y))
+
+
 def study_statistics(scores: pd.DataFrame, alpha: float = ALPHA) -> dict:
     """F and p of the agent effect, the marginal means, and the verdicts on H1 (PH < RH) and H2
     (PH < KH): Bonferroni-adjusted (x3) t tests on the estimated marginal means."""
-    F, p, _, df = type3_F(scores)
-    X, _ = _design(scores)
-    mse = _rss(X, scores["score"].to_numpy(dtype=float)) / df
+    X, terms = _design(scores)
+    y = scores["score"].to_numpy(dtype=float)
+    rss = _rss(X, y)
+    F, p, _, df = _type3(X, terms, y, "agent", rss)
+    mse = rss / df
     cells = scores.groupby(["agent", "batch"])["score"].agg(["mean", "size"])
     means = {a: cells.loc[a, "mean"].mean() for a in AGENTS}
     var = {a: mse * (1.0 / cells.loc[a, "size"]).sum() / len(BATCHES) ** 2 for a in AGENTS}
@@ -97,8 +102,6 @@ def paper_design_scores(rng: np.random.Generator, n_per_batch=(49, 49, 48), mean
     """Hamming scores of the paper's design whose expected marginal means are ``means`` (default
     the paper's .475 / .724 / .660): each of the 3 specs disagrees independently with probability
     equal to the mean, so a score is Binomial(3, mean) / 3. Participants' agents are independent."""
-    from .analysis import PAPER_MEANS
-
     means = PAPER_MEANS if means is None else means
     rows = []
     pid = 0

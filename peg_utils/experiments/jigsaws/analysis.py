@@ -1,5 +1,5 @@
 """Performance graphs from JIGSAWS Likert ratings: per-level graphs, mean tables, the bootstrap
-over trials, eps sensitivity and the comparison with a reference (the paper's) edge set.
+summaries over trials, eps sensitivity and the comparison with a reference (the paper's) edge set.
 
 A trial is a demonstration and the six GRS elements are its scores, so a group's graph is
 `learn_graph` (Alg. 1 + Alg. 2) on that group's rows of ``CRITERIA``.
@@ -14,7 +14,6 @@ import networkx as nx
 import numpy as np
 import pandas as pd
 
-from peg_utils.analysis import bootstrap_edges as core_bootstrap
 from peg_utils.analysis import compare_edges
 from peg_utils.peglearn import PerformanceGraph, learn_graph, reduce_graph
 from peg_utils.repro import select_config
@@ -83,11 +82,6 @@ def comparison_table(learned: Mapping, reference: Mapping) -> pd.DataFrame:
     table = table[counts]
     table.loc["total"] = table.sum()
     return table
-
-
-def bootstrap_edges(Z, eps: float = EPS, n_boot: int = 1000, seed=0, clusters=None) -> np.ndarray:
-    """`analysis.bootstrap_edges` for the notebook: the (n_boot, n, n) edge indicator of each resample."""
-    return core_bootstrap(Z, eps, n_boot, seed, clusters).present
 
 
 def bootstrap_summary(boot: np.ndarray, graph: PerformanceGraph) -> dict:
@@ -168,7 +162,8 @@ def hasse_diagram(graph, keep: Iterable[tuple[str, str]] = ()):
 
 
 def edges_present(boot: np.ndarray, specs, edges: Iterable[tuple[str, str]]) -> np.ndarray:
-    """How many of ``edges`` (by spec name) each bootstrap resample of `bootstrap_edges` has, (n_boot,)."""
+    """How many of ``edges`` (by spec name) each bootstrap resample has, (n_boot,); ``boot`` is
+    `analysis.bootstrap_edges(...).present`."""
     index = {s: k for k, s in enumerate(specs)}
     pairs = np.array([[index[u], index[v]] for u, v in edges], dtype=int).reshape(-1, 2)
     return boot[:, pairs[:, 0], pairs[:, 1]].sum(axis=1)

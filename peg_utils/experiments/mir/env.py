@@ -311,7 +311,7 @@ class MirNavEnv(gym.Env):
         """(distance, bearing in the robot frame) of the goal."""
         x, y, yaw = self.pose
         dx, dy = self._goal_xy[0] - x, self._goal_xy[1] - y
-        return math.hypot(dx, dy), float(wrap_angle(math.atan2(dy, dx) - yaw))
+        return math.hypot(dx, dy), wrap_angle(math.atan2(dy, dx) - yaw)
 
     def _observation(self):
         p, theta = self.goal_polar()
@@ -339,7 +339,7 @@ class MirNavEnv(gym.Env):
         chord = dist * (math.sin(turn / 2) / (turn / 2) if turn else 1.0)
         heading = yaw + turn / 2
         self.pose = (x + chord * math.cos(heading), y + chord * math.sin(heading),
-                     float(wrap_angle(yaw + turn)))
+                     wrap_angle(yaw + turn))
         self._place(self._robot, *self.pose[:2], ROBOT_SIZE[2] / 2, self.pose[2])
         self.t += 1
 

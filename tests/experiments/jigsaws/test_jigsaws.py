@@ -17,7 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from peg_utils.analysis import compare_edges
+from peg_utils.analysis import bootstrap_edges, compare_edges
 from peg_utils.experiments.jigsaws import analysis as A
 from peg_utils.experiments.jigsaws import data as J
 from peg_utils.peglearn import dag_weights, learn_graph
@@ -251,7 +251,7 @@ def test_eps_at_most_one_vote_equals_eps_zero_and_graphs_shrink_with_eps(m, seed
 def test_bootstrap_summaries():
     Z = likert(15, 5)
     g = learn_graph(Z)
-    boot = A.bootstrap_edges(Z, n_boot=200, seed=2)
+    boot = bootstrap_edges(Z, n_resamples=200, seed=2).present
     s = A.bootstrap_summary(boot, g)
     freq = boot.mean(axis=0)[g.adjacency > 0]
     assert s["edges"] == len(g.edges()) and s["freq>=0.95"] == (freq >= 0.95).sum()
