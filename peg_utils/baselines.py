@@ -21,10 +21,22 @@ MCE IRL uses the expectation ``agg = E_{s'}[V(s')]`` (soft Bellman equation of Z
 MaxEnt IRL uses the state-partition recursion of Ziebart 2008 (Alg. 1, backward pass),
 ``agg = log E_{s'}[exp V(s')]``, which is optimistic about the transitions. A forward pass gives the
 expected (discounted) state visitations ``D = sum_t gamma^t D_t`` with ``D_{t+1}(s') = sum_{s
-non-terminal, a} D_t(s) pi_t(a|s) P(s'|s, a)`` (Alg. 1, forward pass), and theta follows the
-log-likelihood gradient ``mu_demo - D`` (feature matching; mu_demo counts the demonstrations' visits
-with the same discount) by gradient ascent. Demonstrations that stop early at a non-terminal cell
-(a user giving up) have no counterpart in the model, so feature matching is then only approximate.
+non-terminal, a} D_t(s) pi_t(a|s) P(s'|s, a)`` (Alg. 1, forward pass).
+
+Fit: both look for theta where the demonstrations' visit counts mu_demo (same discount) match D, up to
+an L2 penalty (a Gaussian prior on each cell's reward): ``F(theta) = mu_demo - D(theta) - l2 theta = 0``.
+For MCE, F is the exact gradient of the per-demonstration log-likelihood ``theta . mu_demo - V_0(start)``
+minus ``l2 ||theta||^2 / 2``, maximised by L-BFGS. For MaxEnt, Alg. 1's forward
+pass uses P itself, which under stochastic dynamics is not the gradient of any objective (the path
+distribution the backward pass normalises reweights the successors by exp V), so F = 0 is solved as a
+root-finding problem by DF-SANE (Barzilai-Borwein steps along F with a non-monotone line search on
+|F|, i.e. the usual gradient-ascent update with an adaptive step). Without the penalty a solution
+rarely exists here: with slips, a handful of demonstrations visits cells in proportions no policy
+reproduces (a slip seen 1 time in 1), so theta diverges and feature matching is never reached. The
+penalty makes the solution finite (and gives MaxEnt's F a zero where it had none); `IRLResult`
+reports the feature-matching gap left at it and whether max |F| reached the tolerance.
+Demonstrations that stop early at a non-terminal cell (a user giving up) have no counterpart in the
+model, which adds to that gap.
 """
 
 from __future__ import annotations
@@ -35,6 +47,7 @@ from dataclasses import dataclass
 from itertools import product
 
 import numpy as np
+from scipy.optimize import minimize, root
 from sklearn.cluster import KMeans
 from sklearn.svm import SVC
 
@@ -42,6 +55,9 @@ from .peglearn import rank_levels
 from .rl.tabular import sampling_tables
 
 IRL_METHODS = ("maxent", "mce")
+#: Weight of the penalty ``||theta||^2 / 2`` on the per-demonstration log-likelihood (`irl`): the
+#: smaller of 0.0125 and 0.05 at which every MaxEnt and MCE fit of notebook 01 converges.
+L2 = 0.05
 
 
 def visitation_counts(state_seqs: Sequence[Sequence[int]], n_states: int,
@@ -60,11 +76,22 @@ def visitation_counts(state_seqs: Sequence[Sequence[int]], n_states: int,
 
 @dataclass
 class IRLResult:
-    """Learned state rewards, the final expected visitation, the gradient history and the run time."""
+    """Learned state rewards and how far the fit got.
+
+    ``svf`` is the model's expected (discounted) visitation under ``rewards``; ``gap`` the L1
+    feature-matching gap ``||mu_demo - svf||_1``; ``grad_max`` the largest entry of the residual F
+    (module docstring) at the end, ``converged`` whether it fell below ``tol``; ``iterations`` the
+    L-BFGS steps (MCE) or F evaluations (MaxEnt); ``grad_history`` max |F| at every evaluation;
+    ``l2`` the penalty weight used."""
 
     rewards: np.ndarray
     svf: np.ndarray
-    grad_norms: list
+    gap: float
+    grad_max: float
+    converged: bool
+    iterations: int
+    grad_history: list
+    l2: float
     seconds: float
 
 
@@ -81,13 +108,8 @@ def _logsumexp(x, axis, b=None):
     return np.log((e if b is None else b * e).sum(axis=axis)) + top.squeeze(axis)
 
 
-def soft_policy(rewards, succ, prob, terminal, T: int, method: str = "mce",
-                discount: float = 1.0) -> np.ndarray:
-    """Time-varying soft-optimal policy ``pi[t, s, a]`` for t = 0..T-2 (module docstring).
-
-    ``succ``/``prob`` list the successors of every (s, a) with their probabilities (zero-padded,
-    padding repeating a real successor, as `peg_utils.rl.sampling_tables` builds them).
-    """
+def _backward(rewards, succ, prob, terminal, T: int, method: str, discount: float):
+    """Soft value iteration (module docstring): the policy ``pi[t, s, a]`` (t = 0..T-2) and ``V_0``."""
     V = rewards.copy()
     pis = np.empty((T - 1,) + succ.shape[:2])
     for t in range(T - 2, -1, -1):
@@ -97,7 +119,17 @@ def soft_policy(rewards, succ, prob, terminal, T: int, method: str = "mce",
         Vt = _logsumexp(Q, 1)
         pis[t] = np.exp(Q - Vt[:, None])
         V = np.where(terminal, rewards, Vt)
-    return pis
+    return pis, V
+
+
+def soft_policy(rewards, succ, prob, terminal, T: int, method: str = "mce",
+                discount: float = 1.0) -> np.ndarray:
+    """Time-varying soft-optimal policy ``pi[t, s, a]`` for t = 0..T-2 (module docstring).
+
+    ``succ``/``prob`` list the successors of every (s, a) with their probabilities (zero-padded,
+    padding repeating a real successor, as `peg_utils.rl.sampling_tables` builds them).
+    """
+    return _backward(rewards, succ, prob, terminal, T, method, discount)[0]
 
 
 def expected_visitation(pis, succ, prob, terminal, start: int, discount: float = 1.0) -> np.ndarray:
@@ -115,8 +147,8 @@ def expected_visitation(pis, succ, prob, terminal, start: int, discount: float =
     return total
 
 
-def irl(P, terminal, start: int, state_seqs, horizon: int, method: str = "mce", iterations: int = 200,
-        lr: float = 0.5, tol: float = 1e-4, discount: float = 1.0) -> IRLResult:
+def irl(P, terminal, start: int, state_seqs, horizon: int, method: str = "mce", iterations: int = 1000,
+        tol: float = 1e-4, discount: float = 1.0, l2: float = L2) -> IRLResult:
     """Tabular MaxEnt (``method="maxent"``) or MCE (``"mce"``) IRL with one-hot state features.
 
     Parameters
@@ -132,12 +164,16 @@ def irl(P, terminal, start: int, state_seqs, horizon: int, method: str = "mce", 
     horizon : int
         Maximum number of steps; trajectories have at most ``horizon + 1`` states.
     method : {"maxent", "mce"}
-    iterations, lr, tol : gradient ascent on theta: at most ``iterations`` steps of size ``lr``,
-        stopping early when ``max |mu_demo - D| < tol``.
+    iterations, tol : at most ``iterations`` L-BFGS steps (MCE) or evaluations of F (MaxEnt);
+        converged when every entry of F is below ``tol`` in absolute value.
     discount : float in (0, 1], default 1
         Discount of the soft Bellman backup and of the visitation counts (1 = Ziebart's
         undiscounted finite horizon; set it to the RL learner's gamma so the rewards are learned for
         the same objective they will be optimised under).
+    l2 : float >= 0, default `L2`
+        Weight of the penalty ``||theta||^2 / 2`` on the per-demonstration log-likelihood (a Gaussian
+        prior, MAP estimate). 0 fits the plain model, whose solution does not exist when no policy
+        reproduces the visit counts.
 
     Returns
     -------
@@ -151,12 +187,12 @@ def irl(P, terminal, start: int, state_seqs, horizon: int, method: str = "mce", 
     if longest > horizon + 1:
         raise ValueError(f"a demonstration has {longest} states, more than horizon + 1 = {horizon + 1}")
     mu = visitation_counts(state_seqs, P.shape[0], discount)
-    return irl_from_visitation(P, terminal, start, mu, horizon, method, iterations, lr, tol, discount)
+    return irl_from_visitation(P, terminal, start, mu, horizon, method, iterations, tol, discount, l2)
 
 
 def irl_from_visitation(P, terminal, start: int, mu, horizon: int, method: str = "mce",
-                        iterations: int = 200, lr: float = 0.5, tol: float = 1e-4,
-                        discount: float = 1.0) -> IRLResult:
+                        iterations: int = 1000, tol: float = 1e-4, discount: float = 1.0,
+                        l2: float = L2) -> IRLResult:
     """`irl` given the demonstrations' feature expectations ``mu`` (S,) instead of their states."""
     if method not in IRL_METHODS:
         raise ValueError(f"method must be one of {IRL_METHODS}, got {method!r}")
@@ -166,25 +202,37 @@ def irl_from_visitation(P, terminal, start: int, mu, horizon: int, method: str =
     mu = np.asarray(mu, dtype=float)
     if terminal.shape != (S,) or mu.shape != (S,) or not 0 <= int(start) < S:
         raise ValueError(f"terminal and mu must be ({S},) and start in [0, {S})")
-    if horizon < 1 or iterations < 1 or not lr > 0 or not 0 < discount <= 1:
-        raise ValueError(f"need horizon >= 1, iterations >= 1, lr > 0, 0 < discount <= 1; got {horizon}, "
-                         f"{iterations}, {lr}, {discount}")
+    if horizon < 1 or iterations < 1 or not tol > 0 or not 0 < discount <= 1 or not l2 >= 0:
+        raise ValueError(f"need horizon >= 1, iterations >= 1, tol > 0, 0 < discount <= 1, l2 >= 0; got "
+                         f"{horizon}, {iterations}, {tol}, {discount}, {l2}")
     succ, prob = _successors(P)
-    theta, norms, t0 = np.zeros(S), [], time.perf_counter()
-    def visitation(theta):
-        pis = soft_policy(theta, succ, prob, terminal, horizon + 1, method, discount)
-        return expected_visitation(pis, succ, prob, terminal, int(start), discount)
+    start, T, t0 = int(start), horizon + 1, time.perf_counter()
+    history = []
 
-    for _ in range(iterations):
-        svf = visitation(theta)
-        grad = mu - svf
-        norms.append(float(np.abs(grad).max()))
-        if norms[-1] < tol:
-            break
-        theta = theta + lr * grad
-    else:
-        svf = visitation(theta)
-    return IRLResult(theta, svf, norms, time.perf_counter() - t0)
+    def solve(theta):
+        """The soft value V_0(start) and the residual F(theta) = mu - D(theta) - l2 theta."""
+        pis, V = _backward(theta, succ, prob, terminal, T, method, discount)
+        F = mu - expected_visitation(pis, succ, prob, terminal, start, discount) - l2 * theta
+        history.append(float(np.abs(F).max()))
+        return V[start], F
+
+    if method == "mce":  # maximise theta . mu - V_0 - l2 |theta|^2 / 2, whose gradient is F
+        def loss(theta):
+            v, F = solve(theta)
+            return v - theta @ mu + 0.5 * l2 * theta @ theta, -F
+        fit = minimize(loss, np.zeros(S), jac=True, method="L-BFGS-B",
+                       options={"maxiter": iterations, "gtol": tol / 10, "ftol": 1e-15, "maxcor": 20})
+        steps = int(fit.nit)
+    else:  # no objective: solve F = 0
+        fit = root(lambda theta: solve(theta)[1], np.zeros(S), method="df-sane",
+                   options={"fatol": tol / 10, "ftol": 0.0, "maxfev": iterations, "fnorm": lambda F: np.abs(F).max()})
+        steps = int(fit.nfev)
+    theta = fit.x
+    _, F = solve(theta)
+    grad_max = float(np.abs(F).max())
+    gap = float(np.abs(F + l2 * theta).sum())  # ||mu - D||_1
+    return IRLResult(theta, mu - F - l2 * theta, gap, grad_max, grad_max < tol, steps, history[:-1], l2,
+                     time.perf_counter() - t0)
 
 
 def maxent_irl(P, terminal, start, state_seqs, horizon, **kwargs) -> IRLResult:
