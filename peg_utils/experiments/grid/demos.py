@@ -40,8 +40,9 @@ from .env import N_ACTIONS, GridWorldEnv, bfs_distances
 DATA_DIR = ROOT / "data" / "demos" / "grid"
 REGENERATE = "python -m peg_utils.demos grid --force"
 SPEC_NAMES = ("phi1", "phi2", "phi3")
-#: Layouts: one obstacle density and one seed for every size (DESIGN: fixed seeds, no per-grid choice).
-DENSITY, LAYOUT_SEED = 0.10, 0
+#: Layouts: one obstacle density for every size; layout k is drawn from seed k (k = 0..LAYOUTS-1).
+#: Layout 0 carries every slip probability; the others are recorded at P_MAIN only.
+DENSITY, LAYOUTS = 0.10, 5
 SIZES, SLIPS, P_MAIN = (5, 8, 15), (0.1, 0.2, 0.4, 0.6, 0.8), 0.2
 #: Demonstrations per grid (the paper's m = 8) and how many rounds of the roster are recorded for
 #: the IRL sample-size study (16 rounds = 16x as many demonstrations; the first round is the m = 8 set).
@@ -146,19 +147,22 @@ class GridDemos:
         return np.array([s[-1] == self.env.goal for s in self.states])
 
 
-def generate(size: int, p: float, rounds: int = 1, seed: int = 0) -> GridDemos:
-    """Record ``rounds`` passes of the `DEMONSTRATORS` roster on the (size, p) grid, seeded."""
-    env = GridWorldEnv(size, p, seed=LAYOUT_SEED, density=DENSITY)
+def generate(size: int, p: float, rounds: int = 1, seed: int = 0, layout: int = 0) -> GridDemos:
+    """Record ``rounds`` passes of the `DEMONSTRATORS` roster on layout ``layout`` of the (size, p)
+    grid, seeded (layout 0 keeps the seeds it had before layouts were numbered)."""
+    env = GridWorldEnv(size, p, seed=layout, density=DENSITY)
     roster = list(DEMONSTRATORS) * rounds
-    seeds = np.random.SeedSequence([seed, size, int(round(p * 100))]).spawn(len(roster))
+    entropy = [seed, size, int(round(p * 100))] + ([layout] if layout else [])
+    seeds = np.random.SeedSequence(entropy).spawn(len(roster))
     runs = [demonstrate(env, who, np.random.default_rng(sq)) for who, sq in zip(roster, seeds)]
     states, actions = [r[0] for r in runs], [r[1] for r in runs]
     return GridDemos(env, states, actions, [w.name for w in roster], scores(env, states))
 
 
-def path(size: int, p: float, root: Path | None = None) -> Path:
-    """File of the (size, p) demonstrations."""
-    return Path(root or DATA_DIR) / f"grid{size}_p{p:.1f}.npz"
+def path(size: int, p: float, root: Path | None = None, layout: int = 0) -> Path:
+    """File of the (size, p) demonstrations on layout ``layout`` (layout 0 has no suffix)."""
+    suffix = f"_layout{layout}" if layout else ""
+    return Path(root or DATA_DIR) / f"grid{size}_p{p:.1f}{suffix}.npz"
 
 
 def save(demos: GridDemos, file: Path, force: bool = False) -> Path:
@@ -178,9 +182,9 @@ def save(demos: GridDemos, file: Path, force: bool = False) -> Path:
     return file
 
 
-def load(size: int, p: float, root: Path | None = None) -> GridDemos:
-    """Read the (size, p) demonstrations written by `main` (rebuilding the env from its layout)."""
-    file = path(size, p, root)
+def load(size: int, p: float, root: Path | None = None, layout: int = 0) -> GridDemos:
+    """Read the (size, p, layout) demonstrations written by `main` (rebuilding the env from its layout)."""
+    file = path(size, p, root, layout)
     if not file.exists():
         raise FileNotFoundError(f"{file} is missing; run `python -m peg_utils.demos grid`")
     verify_files(file.parent, [file.name], REGENERATE)
@@ -198,10 +202,11 @@ def load(size: int, p: float, root: Path | None = None) -> GridDemos:
     return GridDemos(env, states, actions, who, Z)
 
 
-def configs() -> list[tuple[int, float, int]]:
-    """(size, p, rounds) of every file: all sizes at p = 0.2 with 16 rounds; 8x8 at the other p, 1 round."""
-    main = [(n, P_MAIN, ROUNDS_MAIN) for n in SIZES]
-    return main + [(8, p, 1) for p in SLIPS if p != P_MAIN]
+def configs() -> list[tuple[int, float, int, int]]:
+    """(size, p, rounds, layout) of every file: every size and layout at p = 0.2 with 16 rounds;
+    8x8 layout 0 at the other p, 1 round."""
+    main = [(n, P_MAIN, ROUNDS_MAIN, k) for n in SIZES for k in range(LAYOUTS)]
+    return main + [(8, p, 1, 0) for p in SLIPS if p != P_MAIN]
 
 
 def main(argv=None) -> int:
@@ -210,15 +215,15 @@ def main(argv=None) -> int:
     parser.add_argument("--force", action="store_true", help="overwrite existing files")
     parser.add_argument("--out", type=Path, default=DATA_DIR, help=f"output folder (default {DATA_DIR})")
     args = parser.parse_args(argv)
-    todo = [(n, p, k, path(n, p, args.out)) for n, p, k in configs()]
+    todo = [(n, p, k, layout, path(n, p, args.out, layout)) for n, p, k, layout in configs()]
     try:
         refuse_overwrite([f for *_, f in todo], args.force)
     except FileExistsError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
-    for n, p, k, file in todo:
+    for n, p, k, layout, file in todo:
         start = time.perf_counter()
-        demos = generate(n, p, rounds=k)
+        demos = generate(n, p, rounds=k, layout=layout)
         save(demos, file, force=args.force)
         print(f"wrote {file} ({len(demos.states)} demos, {demos.success.mean():.0%} reach the goal, "
               f"{time.perf_counter() - start:.1f} s)")

@@ -14,38 +14,50 @@ Every method uses the same Double Q-learning hyperparameters, episodes, seeds an
 
 from __future__ import annotations
 
+import os
+import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
 from scipy import stats
 
-from peg_utils.baselines import irl
+from peg_utils.baselines import IRL_METHODS, IRLResult, irl
 from peg_utils.peglearn import PerformanceGraph, learn_graph
 from peg_utils.repro import select_config
-from peg_utils.rewards import lfdstl_tabular
+from peg_utils.rewards import lfdstl_tabular, tabular_rewards
 from peg_utils.rl import tabular as rl
 from peg_utils.stl import normalize
 
-from .demos import SPEC_NAMES, GridDemos, scores
+from .demos import DEMOS_PER_GRID, P_MAIN, SIZES, SLIPS, SPEC_NAMES, GridDemos, load, scores
 
 METHODS = ("peglearn", "manual", "maxent", "mce")
+#: Controls beside the four methods: no demonstrations at all, and IRL in Ziebart's undiscounted form.
+CONTROLS = ("goal only", "maxent (γ=1)", "mce (γ=1)")
+#: Ablation of the DAG methods: demonstration scores rescaled to [-1, 1] before the reward table.
+RESCALED = ("peglearn (r rescaled)", "manual (r rescaled)")
 #: Threshold of Alg. 1/2 on tanh-normalised robustness, and the tanh scale in cells (see notebook).
 EPS, TANH_SCALE = 0.1, 1.0
 #: User-defined DAG of the paper: phi1 -> phi2 -> phi3 and phi1 -> phi3 (edge i -> j: i more important).
 USER_EDGES = (("phi1", "phi2"), ("phi1", "phi3"), ("phi2", "phi3"))
 #: Double Q-learning (paper: gamma 0.8, alpha 0.1, decaying epsilon-greedy) and evaluation settings.
 GAMMA, ALPHA, TRIALS = 0.8, 0.1, 100
+#: m*(method): the smallest m whose mean success reaches this fraction of the optimal policy's.
+M_NEEDED_FRACTION = 0.9
 
 
 @dataclass(frozen=True)
 class Config:
     """Everything notebook 01 sets: the budget's sizes and the fixed settings, recorded in metrics.json."""
 
-    seeds: int                      # Double-Q training seeds per (grid, method)
+    layouts: int                    # random layouts per grid size at p = 0.2 (layout k from seed k)
+    seeds: dict                     # Double-Q training seeds per (layout, method), per grid size
+    m_seeds: int                    # training seeds per (layout, method, m) of the 8x8 sample-size study
+    sweep_seeds: int                # training seeds of the slip-probability sweep (layout 0 only)
     episodes: dict                  # Double-Q episodes per grid size
-    irl_iterations: int             # gradient steps of MaxEnt / MCE IRL
+    m_values: tuple                 # demonstration counts of the 8x8 sample-size study
+    irl_iterations: int = 1000      # L-BFGS steps of MaxEnt / MCE IRL at most
     eps: float = EPS
     tanh_scale: float = TANH_SCALE
     gamma: float = GAMMA
@@ -54,8 +66,10 @@ class Config:
 
 
 CONFIGS = {
-    "fast": Config(seeds=2, episodes={5: 1500, 8: 4000, 15: 12000}, irl_iterations=100),
-    "full": Config(seeds=10, episodes={5: 3000, 8: 8000, 15: 30000}, irl_iterations=200),
+    "fast": Config(layouts=2, seeds={5: 2, 8: 2, 15: 1}, m_seeds=1, sweep_seeds=2,
+                   episodes={5: 1500, 8: 4000, 15: 12000}, m_values=(2, 8, 32)),
+    "full": Config(layouts=5, seeds={5: 6, 8: 6, 15: 3}, m_seeds=3, sweep_seeds=10,
+                   episodes={5: 3000, 8: 8000, 15: 30000}, m_values=(2, 4, 8, 16, 32, 64, 128)),
 }
 
 
@@ -67,7 +81,7 @@ def config(budget: str | None = None) -> Config:
 @dataclass
 class Rewards:
     """State rewards of one method on one grid, how long inferring them took, and (for DAG methods)
-    the graph, its weights and the demo scores."""
+    the graph, its weights and the demo scores, (for IRL) the fit."""
 
     method: str
     values: np.ndarray
@@ -75,6 +89,7 @@ class Rewards:
     graph: PerformanceGraph | None = None
     weights: np.ndarray | None = None
     demo_scores: np.ndarray | None = None
+    fit: IRLResult | None = None
 
 
 def user_graph() -> PerformanceGraph:
@@ -92,14 +107,25 @@ def lfdstl_rewards(demos: GridDemos, method: str, eps: float = EPS, scale: float
     return Rewards(method, res.reward, time.perf_counter() - start, graph, res.weights, res.demo_scores)
 
 
-def irl_rewards(demos: GridDemos, method: str, iterations: int = 200, discount: float = GAMMA) -> Rewards:
+def rescaled_rewards(demos: GridDemos, method: str) -> Rewards:
+    """LfD-STL rewards with the demonstration scores mapped affinely onto [-1, 1] (best 1, worst -1):
+    the DAG's ordering of the demonstrations is kept, the spacing of its scores is not."""
+    res = lfdstl_rewards(demos, method)
+    r = np.asarray(res.demo_scores, dtype=float)
+    span = r.max() - r.min()
+    scaled = 2 * (r - r.min()) / span - 1 if span > 0 else np.zeros_like(r)
+    values = tabular_rewards(demos.states, scaled, demos.env.n_states)
+    return replace(res, method=f"{method} (r rescaled)", values=values, demo_scores=scaled)
+
+
+def irl_rewards(demos: GridDemos, method: str, iterations: int = 1000, discount: float = GAMMA) -> Rewards:
     """MaxEnt or MCE IRL state rewards (one-hot features, exact transitions), timed. The default
     discount is the learner's gamma, so the rewards are fitted for the objective Double Q optimises;
     ``discount=1`` is Ziebart's undiscounted finite-horizon form."""
     env = demos.env
     res = irl(env.P, env.terminal, env.start, demos.states, env.horizon, method=method, iterations=iterations,
               discount=discount)
-    return Rewards(method, res.rewards, res.seconds)
+    return Rewards(method, res.rewards, res.seconds, fit=res)
 
 
 def goal_only_rewards(env) -> Rewards:
@@ -110,41 +136,133 @@ def goal_only_rewards(env) -> Rewards:
     return Rewards("goal only", values, 0.0)
 
 
-def infer(demos: GridDemos, method: str, irl_iterations: int = 200) -> Rewards:
-    """Rewards of ``method`` (one of `METHODS`) from ``demos``."""
+def infer(demos: GridDemos, method: str, irl_iterations: int = 1000) -> Rewards:
+    """Rewards of ``method`` (one of `METHODS` or `CONTROLS`) from ``demos``."""
     if method in ("peglearn", "manual"):
         return lfdstl_rewards(demos, method)
-    if method in ("maxent", "mce"):
+    if method in IRL_METHODS:
         return irl_rewards(demos, method, irl_iterations)
-    raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if method in ("maxent (γ=1)", "mce (γ=1)"):
+        return replace(irl_rewards(demos, method.split()[0], irl_iterations, discount=1.0), method=method)
+    if method == "goal only":
+        return goal_only_rewards(demos.env)
+    if method in RESCALED:
+        return rescaled_rewards(demos, method.split()[0])
+    raise ValueError(f"method must be one of {METHODS + CONTROLS + RESCALED}, got {method!r}")
 
 
-def evaluate(env, rewards: np.ndarray, seeds: int, episodes: int, trials: int = TRIALS) -> list[dict]:
+def train(env, rewards: np.ndarray, seed: int, episodes: int, terminal_values: bool = True):
+    """Double Q on ``rewards`` with training seed ``seed``; ``terminal_values=False`` drops change 2's
+    goal and obstacle values (the learned rewards alone)."""
+    goal = np.arange(env.n_states) == env.goal
+    return rl.double_q_learning(env.P, rewards, env.start, env.terminal, env.horizon, episodes,
+                                goal=goal if terminal_values else None,
+                                unsafe=env.obstacle_mask if terminal_values else None,
+                                gamma=GAMMA, alpha=ALPHA, seed=seed)
+
+
+def evaluate(env, rewards: np.ndarray, seeds: int, episodes: int, trials: int = TRIALS,
+             terminal_values: bool = True) -> tuple[list[dict], np.ndarray]:
     """Train Double Q on ``rewards`` with seeds 0..seeds-1 and score each greedy policy on ``trials``
-    rollouts (evaluation seed 10_000 + seed, shared by all methods)."""
-    rows, goal = [], np.arange(env.n_states) == env.goal
+    rollouts (evaluation seed 10_000 + seed, shared by all methods). Returns the rows and the greedy
+    policies (seeds, S)."""
+    rows, policies = [], []
     for seed in range(seeds):
-        res = rl.double_q_learning(env.P, rewards, env.start, env.terminal, env.horizon, episodes,
-                                   goal=goal, unsafe=env.obstacle_mask, gamma=GAMMA, alpha=ALPHA, seed=seed)
+        res = train(env, rewards, seed, episodes, terminal_values)
         success = rl.success_rate(env.P, res.policy, env.start, env.goal, env.terminal, env.horizon,
                                   trials, seed=10_000 + seed)
         rows.append({"seed": seed, "success": success, "train_s": res.train_seconds})
-    return rows
+        policies.append(res.policy)
+    return rows, np.array(policies)
 
 
-def run(demos: GridDemos, methods, m: int, seeds: int, episodes: int, irl_iterations: int = 200,
-        label: dict | None = None, inferred: dict | None = None) -> tuple[pd.DataFrame, dict]:
-    """All of ``methods`` on the first ``m`` demonstrations: one row per (method, seed), and the
-    Rewards by method (``inferred`` supplies rewards already computed on the same m demos)."""
-    subset = demos.first(m)
-    rows, inferred = [], dict(inferred or {})
-    for method in methods:
-        if method not in inferred:
-            inferred[method] = infer(subset, method, irl_iterations)
-        for row in evaluate(subset.env, inferred[method].values, seeds, episodes):
-            rows.append({**(label or {}), "method": method, "m": m,
-                         "reward_s": inferred[method].seconds, **row})
-    return pd.DataFrame(rows), inferred
+@dataclass(frozen=True)
+class Job:
+    """One method on the first ``m`` demonstrations of one (size, p, layout), trained with and/or
+    without the terminal values: an independent unit of work."""
+
+    size: int
+    p: float
+    layout: int
+    m: int
+    method: str
+    terminal_values: tuple = (True,)
+    seeds: int = 1                  # Double-Q training seeds 0..seeds-1
+    episodes: int = 1000            # Double-Q episodes per seed
+    study: str = "main"             # which part of the notebook the job belongs to
+
+
+@dataclass
+class JobResult:
+    job: Job
+    rows: list
+    policies: dict          # terminal_values -> (seeds, S) greedy policies
+    rewards: Rewards
+
+
+def run_job(job: Job, irl_iterations: int = 1000) -> JobResult:
+    """Infer the rewards of ``job`` and train its seeds' Double-Q policies per terminal-value setting."""
+    demos = load(job.size, job.p, layout=job.layout).first(job.m)
+    rewards = infer(demos, job.method, irl_iterations)
+    rows, policies = [], {}
+    for tv in job.terminal_values:
+        evaluated, policies[tv] = evaluate(demos.env, rewards.values, job.seeds, job.episodes,
+                                           terminal_values=tv)
+        label = {"study": job.study, "size": job.size, "p": job.p, "layout": job.layout, "m": job.m,
+                 "method": job.method, "terminal_values": tv, "episodes": job.episodes, "reward_s": rewards.seconds}
+        rows += [{**label, **row} for row in evaluated]
+    return JobResult(job, rows, policies, rewards)
+
+
+def run_jobs(jobs, irl_iterations: int = 1000, n_jobs: int | None = None,
+             desc: str = "grid runs") -> list[JobResult]:
+    """`run_job` over ``jobs`` in parallel (joblib, ``n_jobs`` workers, default every core), in order.
+    Start the longest jobs first (largest grid), so the workers finish together."""
+    from joblib import Parallel, delayed
+    from tqdm import tqdm
+
+    jobs = list(jobs)
+    work = (delayed(run_job)(j, irl_iterations) for j in jobs)
+    out = Parallel(n_jobs=n_jobs or os.cpu_count(), return_as="generator")(work)
+    return list(tqdm(out, total=len(jobs), desc=desc, mininterval=60, file=sys.stdout))
+
+
+def plan(cfg: Config, sizes=SIZES, p: float = P_MAIN, m: int = DEMOS_PER_GRID) -> list[Job]:
+    """Every job of notebook 01, largest grid first: ``main`` (every size and layout at p, m; the four
+    methods with and without terminal values, the controls with), ``m`` (8x8, every layout, the
+    methods at each m of ``cfg.m_values`` except m itself, whose runs come from ``main``), ``ablation``
+    (15x15: rescaled demonstration scores; twice the episodes) and ``p`` (8x8 layout 0 at every slip
+    probability)."""
+    jobs = []
+    for n in sorted(sizes, reverse=True):
+        seeds, episodes = cfg.seeds[n], cfg.episodes[n]
+        for k in range(cfg.layouts):
+            jobs += [Job(n, p, k, m, meth, (True, False), seeds, episodes) for meth in METHODS]
+            jobs += [Job(n, p, k, m, meth, (True,), seeds, episodes) for meth in CONTROLS]
+            if n == max(sizes):
+                jobs += [Job(n, p, k, m, meth, (True,), seeds, episodes, "ablation") for meth in RESCALED]
+                jobs += [Job(n, p, k, m, meth, (True,), seeds, 2 * episodes, "ablation")
+                         for meth in ("peglearn", "manual")]
+        if n == 8:
+            jobs += [Job(8, p, k, mm, meth, (True,), cfg.m_seeds, episodes, "m")
+                     for mm in cfg.m_values if mm != m for k in range(cfg.layouts) for meth in METHODS]
+            jobs += [Job(8, pp, 0, m, meth, (True,), cfg.sweep_seeds, episodes, "p")
+                     for pp in SLIPS for meth in METHODS]
+    return jobs
+
+
+def frame(results) -> pd.DataFrame:
+    """The per-seed rows of ``results`` as one DataFrame."""
+    return pd.DataFrame([row for r in results for row in r.rows])
+
+
+def irl_fits(results) -> pd.DataFrame:
+    """One row per IRL fit of ``results``: the feature-matching gap, final gradient and convergence."""
+    rows = [{"size": r.job.size, "p": r.job.p, "layout": r.job.layout, "m": r.job.m, "method": r.job.method,
+             "gap_l1": r.rewards.fit.gap, "grad_max": r.rewards.fit.grad_max,
+             "converged": r.rewards.fit.converged, "iterations": r.rewards.fit.iterations,
+             "seconds": r.rewards.fit.seconds} for r in results if r.rewards.fit is not None]
+    return pd.DataFrame(rows)
 
 
 def overhead(demos: GridDemos, repeats: int = 5) -> float:
@@ -155,7 +273,7 @@ def overhead(demos: GridDemos, repeats: int = 5) -> float:
 
 
 def mean_ci(values) -> tuple[float, list[float]]:
-    """Mean and 95% t-interval over seeds, clipped to [0, 1]."""
+    """Mean and 95% t-interval of ``values``, clipped to [0, 1]."""
     x = np.asarray(values, dtype=float)
     mean = float(x.mean())
     if x.size < 2:
@@ -165,13 +283,73 @@ def mean_ci(values) -> tuple[float, list[float]]:
 
 
 def summarize(df: pd.DataFrame, by) -> pd.DataFrame:
-    """Mean success, 95% interval and seeds per group of ``by`` columns."""
+    """Mean success and 95% interval per group of ``by`` columns.
+
+    With several layouts in a group the interval is the t-interval over the layouts' means (each the
+    mean over its training seeds), so it covers layouts, demonstration sets and seeds together
+    (``ci_over`` "layouts"); with one layout it is over the seeds (``ci_over`` "seeds")."""
     out = []
     for key, g in df.groupby(list(by), sort=False):
-        mean, ci = mean_ci(g["success"])
+        layouts = g.groupby("layout")["success"].mean() if "layout" in g else pd.Series([g["success"].mean()])
+        several = len(layouts) > 1
+        mean, ci = mean_ci(layouts if several else g["success"])
         out.append({**dict(zip(by, key if isinstance(key, tuple) else (key,))), "success": mean,
-                    "ci_lo": ci[0], "ci_hi": ci[1], "seeds": len(g)})
+                    "ci_lo": ci[0], "ci_hi": ci[1], "n_layouts": len(layouts),
+                    "seeds": int(len(g) / len(layouts)), "ci_over": "layouts" if several else "seeds"})
     return pd.DataFrame(out)
+
+
+def paired_difference(df: pd.DataFrame, a: str, b: str, by=("size",)) -> pd.DataFrame:
+    """Success of method ``a`` minus method ``b`` per group of ``by``: the mean over layouts of the
+    per-layout differences (each layout's mean over its seeds) and their 95% t-interval."""
+    out = []
+    for key, g in df.groupby(list(by), sort=False):
+        means = g.groupby(["layout", "method"])["success"].mean().unstack()
+        d = (means[a] - means[b]).dropna().to_numpy()
+        half = float(stats.t.ppf(0.975, d.size - 1) * d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else 0.0
+        out.append({**dict(zip(by, key if isinstance(key, tuple) else (key,))), "difference": float(d.mean()),
+                    "ci_lo": float(d.mean()) - half, "ci_hi": float(d.mean()) + half, "n_layouts": d.size})
+    return pd.DataFrame(out)
+
+
+def m_needed(summary: pd.DataFrame, optimal: float, fraction: float = M_NEEDED_FRACTION) -> dict:
+    """m*(method): the smallest m whose mean success reaches ``fraction * optimal`` (None if none does)."""
+    out = {}
+    for method, g in summary.groupby("method", sort=False):
+        hit = g[g["success"] >= fraction * optimal]["m"]
+        out[method] = int(hit.min()) if len(hit) else None
+    return out
+
+
+def optimal_policy(env, discount: float = 0.99) -> np.ndarray:
+    """A greedy action per cell on the probability of reaching the goal within the horizon, each step
+    discounted by ``discount`` so that ties (every action that keeps the goal reachable) break towards
+    reaching it sooner."""
+    V = np.zeros(env.n_states)
+    for _ in range(env.horizon):
+        V = np.where(env.terminal, 0.0, discount * (env.P @ V).max(axis=1))
+        V[env.goal] = 1.0
+    return np.argmax(env.P @ V, axis=1)
+
+
+def reachable(env, policy) -> np.ndarray:
+    """Non-terminal cells the policy can visit from the start with positive probability (mask)."""
+    seen = np.zeros(env.n_states, dtype=bool)
+    seen[env.start], frontier = True, [env.start]
+    while frontier:
+        s = frontier.pop()
+        if env.terminal[s]:
+            continue
+        for t in np.flatnonzero(env.P[s, policy[s]] > 0):
+            if not seen[t]:
+                seen[t] = True
+                frontier.append(t)
+    return seen & ~env.terminal
+
+
+def agreement(a, b, cells) -> float:
+    """Fraction of ``cells`` (mask) where the greedy policies ``a`` and ``b`` pick the same action."""
+    return float((np.asarray(a)[cells] == np.asarray(b)[cells]).mean())
 
 
 def outcome(env, states) -> str:
@@ -192,72 +370,3 @@ def demo_table(demos: GridDemos) -> pd.DataFrame:
     return pd.concat([table, demos.Z.reset_index(drop=True)], axis=1)
 
 
-def _mark_cells(ax, env):
-    """Obstacles (x), start (S) and goal (G) on a map drawn with row 0 on top."""
-    n = env.size
-    for r, c in env.obstacles:
-        ax.text(c + 0.5, n - r - 0.5, "x", ha="center", va="center", color="crimson", fontsize=9)
-    for s, label in ((env.start, "S"), (env.goal, "G")):
-        r, c = env.cell(s)
-        ax.text(c + 0.5, n - r - 0.5, label, ha="center", va="center", color="white", fontsize=9,
-                fontweight="bold")
-    ax.set_xticks([])
-    ax.set_yticks([])
-
-
-def plot_reward_maps(rewards_by_size: dict, envs: dict):
-    """Grid of reward maps: one row per grid size, one column per method."""
-    import matplotlib.pyplot as plt
-
-    from peg_utils.plotting import reward_heatmap
-
-    sizes = list(rewards_by_size)
-    methods = list(next(iter(rewards_by_size.values())))
-    fig, axes = plt.subplots(len(sizes), len(methods), figsize=(3.3 * len(methods), 2.9 * len(sizes)),
-                             squeeze=False)
-    for i, n in enumerate(sizes):
-        for j, method in enumerate(methods):
-            ax = axes[i, j]
-            values = np.flipud(rewards_by_size[n][method].values.reshape(n, n))
-            reward_heatmap(values, (0, n, 0, n), ax=ax, title=f"{n}x{n}: {method}")
-            _mark_cells(ax, envs[n])
-    fig.tight_layout()
-    return fig
-
-
-def plot_dags(graphs: dict):
-    """The learned DAG of every grid next to the user's DAG (one panel each)."""
-    import matplotlib.pyplot as plt
-
-    from peg_utils.plotting import draw_dag
-
-    fig, axes = plt.subplots(1, len(graphs), figsize=(3.2 * len(graphs), 3.2), squeeze=False)
-    for ax, (title, graph) in zip(axes[0], graphs.items()):
-        draw_dag(graph, ax=ax, title=title, edge_labels=graph.mean_graph.any())
-    fig.tight_layout()
-    return fig
-
-
-def plot_success_vs_p(summary: pd.DataFrame, optimal: dict):
-    """Success rate (mean and 95% interval over seeds) against the slip probability, per method,
-    with the optimal policy's success on the true dynamics for reference."""
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.6))
-    for method, g in summary.groupby("method", sort=False):
-        ax.errorbar(g["p"], g["success"], yerr=[g["success"] - g["ci_lo"], g["ci_hi"] - g["success"]],
-                    marker="o", capsize=3, label=method)
-    ax.plot(list(optimal), list(optimal.values()), "k--", label="optimal policy (true P)")
-    ax.set_xlabel("slip probability p")
-    ax.set_ylabel("success rate (100 trials)")
-    ax.set_ylim(-0.02, 1.02)
-    ax.legend(fontsize=8)
-    ax.set_title("8x8 grid: success vs stochasticity", fontsize=10)
-    return fig
-
-
-def success_table(summary: pd.DataFrame, index=("method", "m"), columns="size") -> pd.DataFrame:
-    """Pivot of `summarize` output with cells "mean [lo, hi]" (two decimals)."""
-    cells = summary.assign(cell=[f"{s:.2f} [{lo:.2f}, {hi:.2f}]" for s, lo, hi in
-                                 zip(summary["success"], summary["ci_lo"], summary["ci_hi"])])
-    return cells.pivot_table(index=list(index), columns=columns, values="cell", aggfunc="first", sort=False)

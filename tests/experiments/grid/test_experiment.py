@@ -67,7 +67,8 @@ def test_evaluate_trains_seeds_0_to_k_and_scores_each_on_its_own_evaluation_seed
 
     monkeypatch.setattr(ge.rl, "double_q_learning", fake_train)
     monkeypatch.setattr(ge.rl, "success_rate", fake_success)
-    rows = ge.evaluate(tiny.env, np.zeros(9), seeds=3, episodes=7, trials=11)
+    rows, policies = ge.evaluate(tiny.env, np.zeros(9), seeds=3, episodes=7, trials=11)
+    assert policies.shape == (3, 9)
     assert calls == [("train", 0, 7, ge.GAMMA, ge.ALPHA), ("eval", 10_000, 11),
                      ("train", 1, 7, ge.GAMMA, ge.ALPHA), ("eval", 10_001, 11),
                      ("train", 2, 7, ge.GAMMA, ge.ALPHA), ("eval", 10_002, 11)]
@@ -88,3 +89,50 @@ def test_summarize_groups_and_counts_seeds():
     out = ge.summarize(df, ["method"]).set_index("method")
     assert out.loc["a", "success"] == pytest.approx(0.6) and out.loc["b", "seeds"] == 2
     assert out.loc["b", "ci_lo"] == out.loc["b", "ci_hi"] == pytest.approx(0.2)
+    assert out.loc["a", "ci_over"] == "seeds" and out.loc["a", "n_layouts"] == 1
+
+
+def test_with_several_layouts_the_interval_is_over_the_layout_means():
+    """Layout means 0.6, 0.8, 0.4 (two seeds each): the t-interval of those three numbers."""
+    df = pd.DataFrame({"method": "a", "layout": [0, 0, 1, 1, 2, 2],
+                       "success": [0.5, 0.7, 0.8, 0.8, 0.3, 0.5]})
+    out = ge.summarize(df, ["method"]).iloc[0]
+    mean, ci = ge.mean_ci([0.6, 0.8, 0.4])
+    assert out["success"] == pytest.approx(mean) and [out["ci_lo"], out["ci_hi"]] == pytest.approx(ci)
+    assert out["n_layouts"] == 3 and out["seeds"] == 2 and out["ci_over"] == "layouts"
+
+
+def test_m_needed_is_the_smallest_m_reaching_90_percent_of_the_optimum():
+    summary = pd.DataFrame({"method": ["a"] * 3 + ["b"] * 3, "m": [2, 8, 32] * 2,
+                            "success": [0.5, 0.73, 0.9, 0.1, 0.2, 0.71]})
+    assert ge.m_needed(summary, optimal=0.8) == {"a": 8, "b": None}  # 0.9 * 0.8 = 0.72
+
+
+def test_reachable_cells_and_agreement():
+    env = GridWorldEnv(3, 0.0, obstacles=[(1, 1)])
+    right_then_down = np.array([2, 2, 1, 1, 0, 1, 2, 2, 0])  # 0 -> 1 -> 2 -> 5 -> 8
+    cells = ge.reachable(env, right_then_down)
+    assert np.flatnonzero(cells).tolist() == [0, 1, 2, 5]
+    other = right_then_down.copy()
+    other[5] = 0  # disagrees on one of the four reachable cells
+    other[6] = 3  # and on an unreachable one, which does not count
+    assert ge.agreement(right_then_down, other, cells) == 0.75
+    assert ge.rl.success_rate(env.P, ge.optimal_policy(env), env.start, env.goal, env.terminal,
+                              env.horizon) == 1.0
+
+
+def test_rescaled_scores_keep_the_order_and_span_minus_one_to_one(tiny):
+    res = ge.infer(tiny, "manual (r rescaled)")
+    np.testing.assert_allclose(res.demo_scores, [1.0, -1.0])
+    np.testing.assert_allclose(res.values[[8, 4]], [1.0, -1.0])
+    assert ge.infer(tiny, "peglearn (r rescaled)").values == pytest.approx(res.values)
+
+
+def test_paired_difference_is_over_layouts():
+    df = pd.DataFrame({"size": 5, "layout": [0, 0, 1, 1, 2, 2] * 2, "method": ["a"] * 6 + ["b"] * 6,
+                       "success": [0.8, 0.6, 0.9, 0.9, 0.5, 0.5, 0.6, 0.6, 0.8, 0.8, 0.6, 0.6]})
+    out = ge.paired_difference(df, "a", "b").iloc[0]
+    d = np.array([0.1, 0.1, -0.1])
+    half = stats.t.ppf(0.975, 2) * d.std(ddof=1) / np.sqrt(3)
+    assert out["difference"] == pytest.approx(d.mean()) and out["n_layouts"] == 3
+    assert [out["ci_lo"], out["ci_hi"]] == pytest.approx([d.mean() - half, d.mean() + half])

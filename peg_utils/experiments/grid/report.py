@@ -1,0 +1,294 @@
+"""Figures and tables of notebook 01: one colour and line style per method in every figure."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+#: Display name, colour and line style of every method and control.
+STYLE = {
+    "peglearn": ("PeGLearn DAG", "#1f77b4", "-"),
+    "manual": ("user DAG", "#ff7f0e", "--"),
+    "maxent": ("MaxEnt IRL", "#2ca02c", "-."),
+    "mce": ("MCE IRL", "#d62728", ":"),
+    "goal only": ("goal only (no demos)", "#7f7f7f", "-"),
+    "maxent (γ=1)": ("MaxEnt IRL, γ = 1", "#98df8a", "-."),
+    "mce (γ=1)": ("MCE IRL, γ = 1", "#ff9896", ":"),
+}
+SPEC_LEGEND = "φ1: avoid obstacles · φ2: reach the goal · φ3: reach it within T_goal steps"
+
+
+def name(method: str) -> str:
+    """The display name of ``method``."""
+    return STYLE[method][0]
+
+
+def _mark_cells(ax, env):
+    """Obstacles (x), start (S) and goal (G) on a map drawn with row 0 on top."""
+    n = env.size
+    for r, c in env.obstacles:
+        ax.text(c + 0.5, n - r - 0.5, "x", ha="center", va="center", color="black", fontsize=9)
+    for s, label in ((env.start, "S"), (env.goal, "G")):
+        r, c = env.cell(s)
+        ax.text(c + 0.5, n - r - 0.5, label, ha="center", va="center", color="black", fontsize=9,
+                fontweight="bold")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def plot_reward_maps(rewards_by_size: dict, envs: dict, visited: dict):
+    """Reward maps, one row per grid size and one column per method, each map divided by its own
+    max |reward| so that one diverging colour scale serves every panel. Cells no demonstration
+    visited are grey for the DAG methods (LfD-STL gives them no reward); IRL learns a value for
+    every cell."""
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+
+    sizes = list(rewards_by_size)
+    methods = list(next(iter(rewards_by_size.values())))
+    fig, axes = plt.subplots(len(sizes), len(methods), figsize=(2.6 * len(methods) + 1, 2.6 * len(sizes)),
+                             squeeze=False, constrained_layout=True)
+    cmap = plt.get_cmap("RdBu_r").copy()
+    cmap.set_bad("#d9d9d9")
+    for i, n in enumerate(sizes):
+        for j, method in enumerate(methods):
+            ax, values = axes[i, j], np.asarray(rewards_by_size[n][method].values, dtype=float)
+            scaled = values / max(np.abs(values).max(), 1e-12)
+            if method in ("peglearn", "manual"):
+                scaled = np.where(visited[n], scaled, np.nan)
+            im = ax.imshow(np.flipud(scaled.reshape(n, n)), origin="lower", extent=(0, n, 0, n),
+                           cmap=cmap, vmin=-1, vmax=1)
+            ax.set_title(f"{n}x{n}: {name(method)}", fontsize=9)
+            _mark_cells(ax, envs[n])
+    bar = fig.colorbar(im, ax=axes, shrink=0.6, label="reward / max |reward| of the map")
+    bar.ax.tick_params(labelsize=8)
+    grey = ListedColormap(["#d9d9d9"])
+    fig.legend(handles=[plt.Rectangle((0, 0), 1, 1, color=grey(0))], loc="outside lower center", fontsize=8,
+               labels=["no demonstration visited (DAG methods: reward 0)"], frameon=False)
+    return fig
+
+
+def plot_dags(graphs: dict):
+    """The learned DAG of every grid next to the user's DAG (one panel each), with the specs' legend."""
+    import matplotlib.pyplot as plt
+
+    from peg_utils.plotting import draw_dag
+
+    fig, axes = plt.subplots(1, len(graphs), figsize=(3.0 * len(graphs), 3.3), squeeze=False)
+    for ax, (title, graph) in zip(axes[0], graphs.items()):
+        draw_dag(graph, ax=ax, title=title, edge_labels=graph.mean_graph.any())
+    fig.text(0.5, 0.01, SPEC_LEGEND + "  (edge i → j: i more important)", ha="center", fontsize=8)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def plot_success_bars(summary: pd.DataFrame, optimal: dict, methods, paper: dict | None = None,
+                      title: str = ""):
+    """Mean success per grid size and method with its 95% interval; the optimal policy's success as
+    a labelled black line over each group, the paper's value as hollow markers; legend outside."""
+    import matplotlib.pyplot as plt
+
+    sizes = list(optimal)
+    fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    width = 0.8 / len(methods)
+    for k, method in enumerate(methods):
+        g = summary[summary["method"] == method].set_index("size").loc[sizes]
+        x = np.arange(len(sizes)) + (k - (len(methods) - 1) / 2) * width
+        ax.bar(x, g["success"], width, color=STYLE[method][1], label=name(method),
+               yerr=[g["success"] - g["ci_lo"], g["ci_hi"] - g["success"]], capsize=2,
+               error_kw={"elinewidth": 1, "ecolor": "#333333"})
+        if paper and method in paper:
+            ax.plot(x, [paper[method]] * len(sizes), "D", mfc="white", mec=STYLE[method][1], mew=1.5, ms=6,
+                    label=f"paper, {name(method)}: {paper[method]:.2f} (size not stated)")
+    for i, n in enumerate(sizes):
+        ax.hlines(optimal[n], i - 0.45, i + 0.45, colors="black", lw=1.5,
+                  label="optimal policy (true dynamics)" if i == 0 else None)
+    ax.set_xticks(np.arange(len(sizes)), [f"{n}x{n}" for n in sizes])
+    ax.set_ylabel("success rate (100 trials)")
+    ax.set_ylim(0, 1.05)
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def plot_success_vs(summary: pd.DataFrame, x: str, optimal, methods, xlabel: str, title: str,
+                    log2: bool = False, target: float | None = None):
+    """Mean success (line, marker) and 95% interval (band) against ``x`` per method; the optimal
+    policy as a black line (a dict x -> value, or one number) and an optional target line."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    for method in methods:
+        g = summary[summary["method"] == method].sort_values(x)
+        _, color, ls = STYLE[method]
+        ax.plot(g[x], g["success"], ls, marker="o", color=color, label=name(method), lw=1.6, ms=4)
+        ax.fill_between(g[x], g["ci_lo"], g["ci_hi"], color=color, alpha=0.15, lw=0)
+    if isinstance(optimal, dict):
+        ax.plot(list(optimal), list(optimal.values()), color="black", lw=1.2, label="optimal policy")
+    else:
+        ax.axhline(optimal, color="black", lw=1.2, label="optimal policy (mean over layouts)")
+    if target is not None:
+        ax.axhline(target, color="black", lw=0.8, ls=(0, (1, 3)), label="90% of the optimal policy")
+    if log2:
+        ax.set_xscale("log", base=2)
+        ticks = sorted(summary[x].unique())
+        ax.set_xticks(ticks, [str(int(t)) for t in ticks])
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("success rate (100 trials)")
+    ax.set_ylim(0, 1.05)
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def success_table(summary: pd.DataFrame, index=("method",), columns="size") -> pd.DataFrame:
+    """Pivot of `summarize` output with cells "mean [lo, hi]" (two decimals)."""
+    cells = summary.assign(cell=[f"{s:.2f} [{lo:.2f}, {hi:.2f}]" for s, lo, hi in
+                                 zip(summary["success"], summary["ci_lo"], summary["ci_hi"])])
+    return cells.pivot_table(index=list(index), columns=columns, values="cell", aggfunc="first", sort=False)
+
+
+def _paths(ax, env, states_list):
+    """Each demonstration's path as a thin white line (cell centres, row 0 on top)."""
+    n = env.size
+    for states in states_list:
+        r, c = np.divmod(np.asarray(states), n)
+        ax.plot(c + 0.5, n - r - 0.5, color="white", lw=0.8, alpha=0.8)
+
+
+def plot_irl_by_p(irl_by_p: dict, demos_by_p: dict, sweep: pd.DataFrame):
+    """Per slip probability (rows): the demonstrations' visit counts and the MaxEnt / MCE reward maps
+    (each divided by its max |reward|) with the demonstrated paths, titled with each reward's success."""
+    import matplotlib.pyplot as plt
+
+    ps = list(irl_by_p)
+    methods = list(next(iter(irl_by_p.values())))
+    fig, axes = plt.subplots(len(ps), len(methods) + 1, figsize=(3.0 * (len(methods) + 1) + 1, 2.9 * len(ps)),
+                             squeeze=False, constrained_layout=True)
+    for i, p in enumerate(ps):
+        d = demos_by_p[p]
+        env, n = d.env, d.env.size
+        visits = np.bincount(np.concatenate(d.states), minlength=env.n_states).astype(float)
+        im0 = axes[i, 0].imshow(np.flipud(visits.reshape(n, n)), origin="lower", extent=(0, n, 0, n), cmap="Greys")
+        axes[i, 0].set_title(f"p = {p}: visits of the {len(d.states)} demos\n"
+                             f"({int(d.success.sum())} reach the goal)", fontsize=9)
+        _mark_cells(axes[i, 0], env)
+        for j, method in enumerate(methods, start=1):
+            values = np.asarray(irl_by_p[p][method].values, dtype=float)
+            im = axes[i, j].imshow(np.flipud((values / np.abs(values).max()).reshape(n, n)), origin="lower",
+                                   extent=(0, n, 0, n), cmap="RdBu_r", vmin=-1, vmax=1)
+            _paths(axes[i, j], env, d.states)
+            _mark_cells(axes[i, j], env)
+            s = sweep[(sweep["method"] == method) & np.isclose(sweep["p"], p)]["success"]
+            axes[i, j].set_title(f"p = {p}: {name(method)}\nsuccess {float(s.iloc[0]):.2f}", fontsize=9)
+    fig.colorbar(im0, ax=axes[:, 0], shrink=0.6, label="visits (all demos)")
+    fig.colorbar(im, ax=axes[:, 1:], shrink=0.6, label="reward / max |reward| of the map")
+    return fig
+
+
+def _cell(summary: pd.DataFrame, size: int, method: str) -> str:
+    """"0.80 [0.71, 0.88]" for one (size, method) of a `summarize` table."""
+    s = summary[(summary["size"] == size) & (summary["method"] == method)].iloc[0]
+    return f"{s['success']:.2f} [{s['ci_lo']:.2f}, {s['ci_hi']:.2f}]"
+
+
+def _per_size(summary: pd.DataFrame, method: str, sizes) -> str:
+    return " / ".join(_cell(summary, n, method) for n in sizes)
+
+
+def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ablation, spacing, sweep,
+               optimal_p, fits, overhead, dags, runtime, layouts, m_max) -> str:
+    """The notebook's closing discussion as Markdown, every number formatted from the results."""
+    sizes = list(optimal)
+    grids = " / ".join(f"{n}x{n}" for n in sizes)
+    best = {n: max(("peglearn", "manual", "maxent", "mce"),
+                   key=lambda m: float(with_tv[(with_tv["size"] == n) & (with_tv["method"] == m)]["success"].iloc[0]))
+            for n in sizes}
+    goal = {n: float(with_tv[(with_tv["size"] == n) & (with_tv["method"] == "goal only")]["success"].iloc[0])
+            for n in sizes}
+    beaten = [f"{n}x{n}" for n in sizes if goal[n] >= float(
+        with_tv[(with_tv["size"] == n) & (with_tv["method"] == best[n])]["success"].iloc[0])]
+    out = [f"All success rates: mean over {layouts} layouts, [95% interval over layouts], on {grids}.", ""]
+    out.append(
+        f"* **The headline caveat: the learner's terminal values carry much of the success.** With no "
+        f"demonstrations at all, the goal-only control reaches {_per_size(with_tv, 'goal only', sizes)}; "
+        + (f"it is at least as good as the best method on {', '.join(beaten)}. " if beaten else
+           "it is below the best method on every size. ")
+        + "Without the terminal values (learned rewards alone) the methods reach: "
+        + "; ".join(f"{name(m)} {_per_size(no_tv, m, sizes)}" for m in ("peglearn", "manual", "maxent", "mce"))
+        + ". Every comparison below is therefore a comparison of rewards *under this reconstruction* of "
+          "LfD-STL's unpublished learner changes.")
+    parts = []
+    for _, d in parity.iterrows():
+        n = int(d["size"])
+        parts.append(f"{n}x{n}: {_cell(with_tv, n, 'peglearn')} vs {_cell(with_tv, n, 'manual')}, difference "
+                     f"{d['difference']:+.2f} [{d['ci_lo']:+.2f}, {d['ci_hi']:+.2f}] → **{d['verdict']}**")
+    out.append("* **PeGLearn vs the user DAG** (paper 0.80 vs 0.81 at p = 0.2; rule: parity if the paired "
+               "difference's interval lies inside ±0.10). " + "; ".join(parts) + ". The optimal policy reaches "
+               + " / ".join(f"{optimal[n]:.2f}" for n in sizes) + " (mean over layouts).")
+    same = int(dags["same ordering as the user DAG"].sum())
+    ranking = int(dags["same demo ranking"].sum())
+    out.append(f"* **Similar graphs?** The learned DAG orders the specs as the user's DAG on {same} of "
+               f"{len(dags)} layouts (all sizes); the two DAGs rank the 8 demonstrations identically on {ranking} "
+               f"of {len(dags)}. The learned DAGs put φ2 (reach the goal) at or near the top, because a safe "
+               "demonstration that passes next to an obstacle scores 0 on φ1 (min d_obs − 1) but 1 on φ2.")
+    out.append("* **Same policies?** Share of optimally reachable cells where the PeGLearn and user-DAG policies "
+               "(same layout and seed) choose the same action: "
+               + " / ".join(f"{agree.loc[n, 'PeGLearn vs user DAG']:.2f}" for n in sizes)
+               + "; two user-DAG policies that differ only in their seed agree on "
+               + " / ".join(f"{agree.loc[n, 'user DAG, seed i vs i+1']:.2f}" for n in sizes)
+               + ", and each DAG's policy agrees with the optimal one on "
+               + " / ".join(f"{agree.loc[n, 'PeGLearn vs optimal']:.2f}" for n in sizes) + " (PeGLearn) and "
+               + " / ".join(f"{agree.loc[n, 'user DAG vs optimal']:.2f}" for n in sizes) + " (user DAG).")
+    stars = ", ".join(f"{name(k)} {v if v is not None else f'> {m_max}'}" for k, v in m_star.items())
+    out.append(f"* **Demonstrations needed (8x8)**, m* by the rule written before the runs: {stars}; "
+               f"m*(best IRL) / m*(PeGLearn) = {ratio_text} (paper: at least 4).")
+    main_d = ablation.loc["(a) main"]
+    lines = "; ".join(f"{v}: {r['peglearn']:.2f} vs {r['manual']:.2f}, difference {r['difference']:+.2f} "
+                      f"[{r['ci_lo']:+.2f}, {r['ci_hi']:+.2f}]" for v, r in ablation.iterrows())
+    sp = spacing.groupby("method").mean(numeric_only=True)
+    out.append(f"* **15x15, PeGLearn vs user DAG** (main difference {main_d['difference']:+.2f}). Ablation: {lines}. "
+               f"The DAGs order the demonstrations alike but space them differently: successful demonstrations "
+               f"score {sp.loc['peglearn', 'mean r, reached the goal']:.2f} (PeGLearn) vs "
+               f"{sp.loc['manual', 'mean r, reached the goal']:.2f} (user DAG), failed ones "
+               f"{sp.loc['peglearn', 'mean r, did not']:.2f} vs {sp.loc['manual', 'mean r, did not']:.2f}, and "
+               f"M = max |R| is {sp.loc['peglearn', 'max |R| (= M)']:.2f} vs {sp.loc['manual', 'max |R| (= M)']:.2f}: "
+               "the goal's value M / (1 − γ) is set by the failures for both, and the rewards along successful paths "
+               "are a different fraction of it. "
+               + _ablation_verdict(ablation))
+    ps = sorted(sweep["p"].unique())
+    sw = {m: " / ".join(f"{float(sweep[(sweep['method'] == m) & (sweep['p'] == p)]['success'].iloc[0]):.2f}"
+                        for p in ps) for m in ("peglearn", "manual", "maxent", "mce")}
+    out.append(f"* **Success vs p (8x8, layout 0; p = {' / '.join(f'{p:g}' for p in ps)}).** "
+               + "; ".join(f"{name(m)} {v}" for m, v in sw.items()) + "; the optimal policy "
+               + " / ".join(f"{optimal_p[p]:.2f}" for p in ps) + ".")
+    out.append(f"* **IRL converged.** {int(fits['converged'].sum())} of {len(fits)} IRL fits reached the gradient "
+               f"tolerance 1e-4 (largest final gradient {fits['grad_max'].max():.1e}); the largest L1 "
+               f"feature-matching gap left by the penalty is {fits['gap_l1'].max():.2f} visits.")
+    out.append(f"* **Run time.** PeGLearn adds at most {1000 * max(overhead.values()):.1f} ms to reward inference "
+               f"over the user DAG (paper: within 2 s). IRL fits took up to {fits['seconds'].max():.1f} s. The "
+               f"whole notebook ran in {runtime / 60:.1f} min.")
+    return "\n".join(out)
+
+
+def _ablation_verdict(ablation: pd.DataFrame) -> str:
+    """One sentence on what the 15x15 ablation isolates, from its intervals (inside +-0.10 = no difference)."""
+    def small(v):
+        r = ablation.loc[v]
+        return r["ci_lo"] > -0.10 and r["ci_hi"] < 0.10
+    main, rescaled, longer = (ablation.loc[v] for v in ablation.index)
+    text = []
+    if small(ablation.index[1]) and not small(ablation.index[0]):
+        text.append("With the scores rescaled, the difference's interval lies inside ±0.10: the two DAGs differ "
+                    "through the spacing of their demonstration scores against M, not through their order.")
+    elif small(ablation.index[1]):
+        text.append("With the scores rescaled the difference stays inside ±0.10, as it already was.")
+    else:
+        text.append("Rescaling the scores does not bring the difference inside ±0.10.")
+    both = rescaled["peglearn"] - main["peglearn"], rescaled["manual"] - main["manual"]
+    more = longer["peglearn"] - main["peglearn"], longer["manual"] - main["manual"]
+    text.append(f"Rescaling changes the success by {both[0]:+.2f} (PeGLearn) and {both[1]:+.2f} (user DAG); twice "
+                f"the episodes by {more[0]:+.2f} and {more[1]:+.2f}.")
+    return " ".join(text)
