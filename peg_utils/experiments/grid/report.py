@@ -104,12 +104,7 @@ def plot_success_bars(summary: pd.DataFrame, optimal: dict, methods, paper: dict
         ax.hlines(optimal[n], i - 0.45, i + 0.45, colors="black", lw=1.5,
                   label="optimal policy (true dynamics)" if i == 0 else None)
     ax.set_xticks(np.arange(len(sizes)), [f"{n}x{n}" for n in sizes])
-    ax.set_ylabel("success rate (100 trials)")
-    ax.set_ylim(0, 1.05)
-    ax.set_title(title, fontsize=10)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax, title)
 
 
 def plot_success_vs(summary: pd.DataFrame, x: str, optimal, methods, xlabel: str, title: str,
@@ -135,6 +130,11 @@ def plot_success_vs(summary: pd.DataFrame, x: str, optimal, methods, xlabel: str
         ticks = sorted(summary[x].unique())
         ax.set_xticks(ticks, [str(int(t)) for t in ticks])
     ax.set_xlabel(xlabel)
+    return _finish(fig, ax, title)
+
+
+def _finish(fig, ax, title: str):
+    """The success axis, the title and the legend outside the axes, shared by the success figures."""
     ax.set_ylabel("success rate (100 trials)")
     ax.set_ylim(0, 1.05)
     ax.set_title(title, fontsize=10)
@@ -199,7 +199,7 @@ def _per_size(summary: pd.DataFrame, method: str, sizes) -> str:
 
 
 def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ablation, spacing, sweep,
-               optimal_p, fits, overhead, dags, runtime, layouts, m_max) -> str:
+               optimal_p, fits, overhead, dags, runtime, layouts, m_max, m_summary, target) -> str:
     """The notebook's closing discussion as Markdown, every number formatted from the results."""
     sizes = list(optimal)
     grids = " / ".join(f"{n}x{n}" for n in sizes)
@@ -241,10 +241,11 @@ def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ab
                + " / ".join(f"{agree.loc[n, 'user DAG, seed i vs i+1']:.2f}" for n in sizes)
                + ", and each DAG's policy agrees with the optimal one on "
                + " / ".join(f"{agree.loc[n, 'PeGLearn vs optimal']:.2f}" for n in sizes) + " (PeGLearn) and "
-               + " / ".join(f"{agree.loc[n, 'user DAG vs optimal']:.2f}" for n in sizes) + " (user DAG).")
+               + " / ".join(f"{agree.loc[n, 'user DAG vs optimal']:.2f}" for n in sizes) + " (user DAG). "
+               + _agreement_verdict(agree, sizes))
     stars = ", ".join(f"{name(k)} {v if v is not None else f'> {m_max}'}" for k, v in m_star.items())
     out.append(f"* **Demonstrations needed (8x8)**, m* by the rule written before the runs: {stars}; "
-               f"m*(best IRL) / m*(PeGLearn) = {ratio_text} (paper: at least 4).")
+               f"m*(best IRL) / m*(PeGLearn) = {ratio_text} (paper: at least 4). " + _m_curves(m_summary, target))
     main_d = ablation.loc["(a) main"]
     lines = "; ".join(f"{v}: {r['peglearn']:.2f} vs {r['manual']:.2f}, difference {r['difference']:+.2f} "
                       f"[{r['ci_lo']:+.2f}, {r['ci_hi']:+.2f}]" for v, r in ablation.iterrows())
@@ -264,9 +265,16 @@ def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ab
     out.append(f"* **Success vs p (8x8, layout 0; p = {' / '.join(f'{p:g}' for p in ps)}).** "
                + "; ".join(f"{name(m)} {v}" for m, v in sw.items()) + "; the optimal policy "
                + " / ".join(f"{optimal_p[p]:.2f}" for p in ps) + ".")
-    out.append(f"* **IRL converged.** {int(fits['converged'].sum())} of {len(fits)} IRL fits reached the gradient "
-               f"tolerance 1e-4 (largest final gradient {fits['grad_max'].max():.1e}); the largest L1 "
-               f"feature-matching gap left by the penalty is {fits['gap_l1'].max():.2f} visits.")
+    ok, bad = fits[fits["converged"]], fits[~fits["converged"]]
+    flagged = "; ".join(f"{r['method']} on {r['size']}x{r['size']} layout {r['layout']} (m = {r['m']}): residual "
+                        f"{r['grad_max']:.2g}, gap {r['gap_l1']:.2f}" for _, r in bad.iterrows())
+    out.append(f"* **IRL fits.** {len(ok)} of {len(fits)} IRL fits reached the residual tolerance 1e-4; the largest "
+               f"L1 feature-matching gap among them (the L2 penalty's pull) is {ok['gap_l1'].max():.2f} visits. "
+               + (f"Not converged (flagged, kept in the tables): {flagged}. " if len(bad) else "")
+               + "At p = 0.1 vs 0.2 the converged fits give MaxEnt "
+               + " vs ".join(f"{_at(sweep, 'maxent', p):.2f}" for p in (0.1, 0.2)) + " and MCE "
+               + " vs ".join(f"{_at(sweep, 'mce', p):.2f}" for p in (0.1, 0.2))
+               + " (section 8 draws both rewards).")
     out.append(f"* **Run time.** PeGLearn adds at most {1000 * max(overhead.values()):.1f} ms to reward inference "
                f"over the user DAG (paper: within 2 s). IRL fits took up to {fits['seconds'].max():.1f} s. The "
                f"whole notebook ran in {runtime / 60:.1f} min.")
@@ -292,3 +300,29 @@ def _ablation_verdict(ablation: pd.DataFrame) -> str:
     text.append(f"Rescaling changes the success by {both[0]:+.2f} (PeGLearn) and {both[1]:+.2f} (user DAG); twice "
                 f"the episodes by {more[0]:+.2f} and {more[1]:+.2f}.")
     return " ".join(text)
+
+
+def _at(sweep: pd.DataFrame, method: str, p: float) -> float:
+    return float(sweep[(sweep["method"] == method) & np.isclose(sweep["p"], p)]["success"].iloc[0])
+
+
+def _agreement_verdict(agree: pd.DataFrame, sizes) -> str:
+    """Whether the two DAGs' policies differ more than two seeds of one DAG do (within 0.05 = as much)."""
+    gaps = [agree.loc[n, "PeGLearn vs user DAG"] - agree.loc[n, "user DAG, seed i vs i+1"] for n in sizes]
+    if all(abs(g) <= 0.05 for g in gaps):
+        return ("So the two DAGs' policies differ about as much as two training seeds of the same DAG do: 'the same "
+                "policies' up to the learner's own seed-to-seed variation, not action for action.")
+    return ("The two DAGs' policies differ by " + " / ".join(f"{g:+.2f}" for g in gaps)
+            + " from the seed-to-seed agreement of one DAG.")
+
+
+def _m_curves(m_summary: pd.DataFrame, target: float) -> str:
+    """How flat the success-vs-m curves are and how often their intervals straddle the target."""
+    parts = []
+    for method, g in m_summary.groupby("method", sort=False):
+        g = g.sort_values("m")
+        straddle = int(((g["ci_lo"] <= target) & (g["ci_hi"] >= target)).sum())
+        parts.append(f"{name(method)} {g['success'].min():.2f}–{g['success'].max():.2f} (its interval contains the "
+                     f"target at {straddle} of {len(g)} m)")
+    return ("How firm m* is: over m the mean success ranges " + "; ".join(parts)
+            + f", around a target of {target:.2f}.")
