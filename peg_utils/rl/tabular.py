@@ -230,9 +230,22 @@ def optimal_success(P, start: int, goal: int, terminal, horizon: int) -> float:
     The ceiling any policy can reach on the true dynamics; a reference for the learned policies.
     """
     P, terminal = _check_mdp(P, start, terminal)
+    return float(_reach_values(P, goal, terminal, horizon)[start]) if start != goal else 1.0
+
+
+def optimal_policy(P, start: int, goal: int, terminal, horizon: int, discount: float = 0.99) -> np.ndarray:
+    """A greedy action per state on the probability of reaching ``goal`` within ``horizon`` steps, each
+    step discounted by ``discount`` so that ties (every action that keeps the goal reachable) break
+    towards reaching it sooner."""
+    P, terminal = _check_mdp(P, start, terminal)
+    return np.argmax(P @ _reach_values(P, goal, terminal, horizon, discount), axis=1)
+
+
+def _reach_values(P, goal: int, terminal, horizon: int, discount: float = 1.0) -> np.ndarray:
+    """Finite-horizon value iteration of the (discounted) probability of reaching ``goal``."""
     V = np.zeros(P.shape[0])
     V[goal] = 1.0
     for _ in range(horizon):
-        V = np.where(terminal, 0.0, (P @ V).max(axis=1))
+        V = np.where(terminal, 0.0, discount * (P @ V).max(axis=1))
         V[goal] = 1.0
-    return float(V[start]) if start != goal else 1.0
+    return V

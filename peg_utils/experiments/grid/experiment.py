@@ -216,8 +216,8 @@ def run_job(job: Job, irl_iterations: int = 1000) -> JobResult:
 
 def run_jobs(jobs, irl_iterations: int = 1000, n_jobs: int | None = None,
              desc: str = "grid runs") -> list[JobResult]:
-    """`run_job` over ``jobs`` in parallel (joblib, ``n_jobs`` workers, default every core), in order.
-    Start the longest jobs first (largest grid), so the workers finish together."""
+    """`run_job` over ``jobs`` in parallel (joblib, ``n_jobs`` workers, default every core), results in
+    the order of ``jobs`` (`plan` lists the largest grid first, so the workers finish together)."""
     from joblib import Parallel, delayed
     from tqdm import tqdm
 
@@ -272,13 +272,16 @@ def overhead(demos: GridDemos, repeats: int = 5) -> float:
     return float(np.median(diffs))
 
 
+def t_interval(values) -> tuple[float, float]:
+    """Mean of ``values`` and the half-width of its 95% t-interval (0 for a single value)."""
+    x = np.asarray(values, dtype=float)
+    half = float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else 0.0
+    return float(x.mean()), half
+
+
 def mean_ci(values) -> tuple[float, list[float]]:
     """Mean and 95% t-interval of ``values``, clipped to [0, 1]."""
-    x = np.asarray(values, dtype=float)
-    mean = float(x.mean())
-    if x.size < 2:
-        return mean, [mean, mean]
-    half = float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size))
+    mean, half = t_interval(values)
     return mean, [max(0.0, mean - half), min(1.0, mean + half)]
 
 
@@ -305,10 +308,10 @@ def paired_difference(df: pd.DataFrame, a: str, b: str, by=("size",)) -> pd.Data
     out = []
     for key, g in df.groupby(list(by), sort=False):
         means = g.groupby(["layout", "method"])["success"].mean().unstack()
-        d = (means[a] - means[b]).dropna().to_numpy()
-        half = float(stats.t.ppf(0.975, d.size - 1) * d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else 0.0
-        out.append({**dict(zip(by, key if isinstance(key, tuple) else (key,))), "difference": float(d.mean()),
-                    "ci_lo": float(d.mean()) - half, "ci_hi": float(d.mean()) + half, "n_layouts": d.size})
+        d = (means[a] - means[b]).dropna()
+        mean, half = t_interval(d)
+        out.append({**dict(zip(by, key if isinstance(key, tuple) else (key,))), "difference": mean,
+                    "ci_lo": mean - half, "ci_hi": mean + half, "n_layouts": len(d)})
     return pd.DataFrame(out)
 
 
@@ -321,15 +324,9 @@ def m_needed(summary: pd.DataFrame, optimal: float, fraction: float = M_NEEDED_F
     return out
 
 
-def optimal_policy(env, discount: float = 0.99) -> np.ndarray:
-    """A greedy action per cell on the probability of reaching the goal within the horizon, each step
-    discounted by ``discount`` so that ties (every action that keeps the goal reachable) break towards
-    reaching it sooner."""
-    V = np.zeros(env.n_states)
-    for _ in range(env.horizon):
-        V = np.where(env.terminal, 0.0, discount * (env.P @ V).max(axis=1))
-        V[env.goal] = 1.0
-    return np.argmax(env.P @ V, axis=1)
+def optimal_policy(env) -> np.ndarray:
+    """`rl.optimal_policy` of the grid ``env`` (greedy on the reach probability, ties to shorter paths)."""
+    return rl.optimal_policy(env.P, env.start, env.goal, env.terminal, env.horizon)
 
 
 def reachable(env, policy) -> np.ndarray:

@@ -15,6 +15,7 @@ STYLE = {
     "maxent (γ=1)": ("MaxEnt IRL, γ = 1", "#98df8a", "-."),
     "mce (γ=1)": ("MCE IRL, γ = 1", "#ff9896", ":"),
 }
+UNVISITED = "#d9d9d9"  # reward-map colour of cells no demonstration visited
 SPEC_LEGEND = "φ1: avoid obstacles · φ2: reach the goal · φ3: reach it within T_goal steps"
 
 
@@ -42,14 +43,12 @@ def plot_reward_maps(rewards_by_size: dict, envs: dict, visited: dict):
     visited are grey for the DAG methods (LfD-STL gives them no reward); IRL learns a value for
     every cell."""
     import matplotlib.pyplot as plt
-    from matplotlib.colors import ListedColormap
-
     sizes = list(rewards_by_size)
     methods = list(next(iter(rewards_by_size.values())))
     fig, axes = plt.subplots(len(sizes), len(methods), figsize=(2.6 * len(methods) + 1, 2.6 * len(sizes)),
                              squeeze=False, constrained_layout=True)
     cmap = plt.get_cmap("RdBu_r").copy()
-    cmap.set_bad("#d9d9d9")
+    cmap.set_bad(UNVISITED)
     for i, n in enumerate(sizes):
         for j, method in enumerate(methods):
             ax, values = axes[i, j], np.asarray(rewards_by_size[n][method].values, dtype=float)
@@ -62,8 +61,7 @@ def plot_reward_maps(rewards_by_size: dict, envs: dict, visited: dict):
             _mark_cells(ax, envs[n])
     bar = fig.colorbar(im, ax=axes, shrink=0.6, label="reward / max |reward| of the map")
     bar.ax.tick_params(labelsize=8)
-    grey = ListedColormap(["#d9d9d9"])
-    fig.legend(handles=[plt.Rectangle((0, 0), 1, 1, color=grey(0))], loc="outside lower center", fontsize=8,
+    fig.legend(handles=[plt.Rectangle((0, 0), 1, 1, color=UNVISITED)], loc="outside lower center", fontsize=8,
                labels=["no demonstration visited (DAG methods: reward 0)"], frameon=False)
     return fig
 
@@ -181,16 +179,24 @@ def plot_irl_by_p(irl_by_p: dict, demos_by_p: dict, sweep: pd.DataFrame):
                                    extent=(0, n, 0, n), cmap="RdBu_r", vmin=-1, vmax=1)
             _paths(axes[i, j], env, d.states)
             _mark_cells(axes[i, j], env)
-            s = sweep[(sweep["method"] == method) & np.isclose(sweep["p"], p)]["success"]
-            axes[i, j].set_title(f"p = {p}: {name(method)}\nsuccess {float(s.iloc[0]):.2f}", fontsize=9)
+            success = _row(sweep, method, p=p)["success"]
+            axes[i, j].set_title(f"p = {p}: {name(method)}\nsuccess {success:.2f}", fontsize=9)
     fig.colorbar(im0, ax=axes[:, 0], shrink=0.6, label="visits (all demos)")
     fig.colorbar(im, ax=axes[:, 1:], shrink=0.6, label="reward / max |reward| of the map")
     return fig
 
 
+def _row(summary: pd.DataFrame, method: str, **where) -> pd.Series:
+    """The row of a `summarize` table for ``method`` and the column values ``where`` (e.g. size=8, p=0.2)."""
+    match = summary["method"] == method
+    for column, value in where.items():
+        match &= np.isclose(summary[column], value)
+    return summary[match].iloc[0]
+
+
 def _cell(summary: pd.DataFrame, size: int, method: str) -> str:
     """"0.80 [0.71, 0.88]" for one (size, method) of a `summarize` table."""
-    s = summary[(summary["size"] == size) & (summary["method"] == method)].iloc[0]
+    s = _row(summary, method, size=size)
     return f"{s['success']:.2f} [{s['ci_lo']:.2f}, {s['ci_hi']:.2f}]"
 
 
@@ -203,13 +209,8 @@ def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ab
     """The notebook's closing discussion as Markdown, every number formatted from the results."""
     sizes = list(optimal)
     grids = " / ".join(f"{n}x{n}" for n in sizes)
-    best = {n: max(("peglearn", "manual", "maxent", "mce"),
-                   key=lambda m: float(with_tv[(with_tv["size"] == n) & (with_tv["method"] == m)]["success"].iloc[0]))
-            for n in sizes}
-    goal = {n: float(with_tv[(with_tv["size"] == n) & (with_tv["method"] == "goal only")]["success"].iloc[0])
-            for n in sizes}
-    beaten = [f"{n}x{n}" for n in sizes if goal[n] >= float(
-        with_tv[(with_tv["size"] == n) & (with_tv["method"] == best[n])]["success"].iloc[0])]
+    beaten = [f"{n}x{n}" for n in sizes if _row(with_tv, "goal only", size=n)["success"]
+              >= max(_row(with_tv, m, size=n)["success"] for m in ("peglearn", "manual", "maxent", "mce"))]
     out = [f"All success rates: mean over {layouts} layouts, [95% interval over layouts], on {grids}.", ""]
     out.append(
         f"* **The headline caveat: the learner's terminal values carry much of the success.** With no "
@@ -260,8 +261,8 @@ def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ab
                "are a different fraction of it. "
                + _ablation_verdict(ablation))
     ps = sorted(sweep["p"].unique())
-    sw = {m: " / ".join(f"{float(sweep[(sweep['method'] == m) & (sweep['p'] == p)]['success'].iloc[0]):.2f}"
-                        for p in ps) for m in ("peglearn", "manual", "maxent", "mce")}
+    sw = {m: " / ".join(f"{_row(sweep, m, p=p)['success']:.2f}" for p in ps)
+          for m in ("peglearn", "manual", "maxent", "mce")}
     out.append(f"* **Success vs p (8x8, layout 0; p = {' / '.join(f'{p:g}' for p in ps)}).** "
                + "; ".join(f"{name(m)} {v}" for m, v in sw.items()) + "; the optimal policy "
                + " / ".join(f"{optimal_p[p]:.2f}" for p in ps) + ".")
@@ -272,8 +273,8 @@ def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ab
                f"L1 feature-matching gap among them (the L2 penalty's pull) is {ok['gap_l1'].max():.2f} visits. "
                + (f"Not converged (flagged, kept in the tables): {flagged}. " if len(bad) else "")
                + "At p = 0.1 vs 0.2 the converged fits give MaxEnt "
-               + " vs ".join(f"{_at(sweep, 'maxent', p):.2f}" for p in (0.1, 0.2)) + " and MCE "
-               + " vs ".join(f"{_at(sweep, 'mce', p):.2f}" for p in (0.1, 0.2))
+               + " vs ".join(f"{_row(sweep, 'maxent', p=p)['success']:.2f}" for p in (0.1, 0.2)) + " and MCE "
+               + " vs ".join(f"{_row(sweep, 'mce', p=p)['success']:.2f}" for p in (0.1, 0.2))
                + " (section 8 draws both rewards).")
     out.append(f"* **Run time.** PeGLearn adds at most {1000 * max(overhead.values()):.1f} ms to reward inference "
                f"over the user DAG (paper: within 2 s). IRL fits took up to {fits['seconds'].max():.1f} s. The "
@@ -300,10 +301,6 @@ def _ablation_verdict(ablation: pd.DataFrame) -> str:
     text.append(f"Rescaling changes the success by {both[0]:+.2f} (PeGLearn) and {both[1]:+.2f} (user DAG); twice "
                 f"the episodes by {more[0]:+.2f} and {more[1]:+.2f}.")
     return " ".join(text)
-
-
-def _at(sweep: pd.DataFrame, method: str, p: float) -> float:
-    return float(sweep[(sweep["method"] == method) & np.isclose(sweep["p"], p)]["success"].iloc[0])
 
 
 def _agreement_verdict(agree: pd.DataFrame, sizes) -> str:
