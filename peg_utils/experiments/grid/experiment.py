@@ -14,20 +14,19 @@ Every method uses the same Double Q-learning hyperparameters, episodes, seeds an
 
 from __future__ import annotations
 
-import os
-import sys
+import functools
 import time
 from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from peg_utils.baselines import IRL_METHODS, IRLResult, irl
 from peg_utils.peglearn import PerformanceGraph, learn_graph
 from peg_utils.repro import select_config
 from peg_utils.rewards import lfdstl_tabular, tabular_rewards
 from peg_utils.rl import tabular as rl
+from peg_utils.rl.runs import mean_ci, run_parallel, t_interval
 from peg_utils.stl import normalize
 
 from .demos import DEMOS_PER_GRID, P_MAIN, SIZES, SLIPS, SPEC_NAMES, GridDemos, load, scores
@@ -216,15 +215,10 @@ def run_job(job: Job, irl_iterations: int = 1000) -> JobResult:
 
 def run_jobs(jobs, irl_iterations: int = 1000, n_jobs: int | None = None,
              desc: str = "grid runs") -> list[JobResult]:
-    """`run_job` over ``jobs`` in parallel (joblib, ``n_jobs`` workers, default every core), results in
-    the order of ``jobs`` (`plan` lists the largest grid first, so the workers finish together)."""
-    from joblib import Parallel, delayed
-    from tqdm import tqdm
-
-    jobs = list(jobs)
-    work = (delayed(run_job)(j, irl_iterations) for j in jobs)
-    out = Parallel(n_jobs=n_jobs or os.cpu_count(), return_as="generator")(work)
-    return list(tqdm(out, total=len(jobs), desc=desc, mininterval=60, file=sys.stdout))
+    """`run_job` over ``jobs`` in parallel (`peg_utils.rl.runs.run_parallel`: every core, or a Dask
+    cluster), results in the order of ``jobs`` (`plan` lists the largest grid first, so the workers
+    finish together)."""
+    return run_parallel(functools.partial(run_job, irl_iterations=irl_iterations), jobs, desc=desc, n_jobs=n_jobs)
 
 
 def plan(cfg: Config, sizes=SIZES, p: float = P_MAIN, m: int = DEMOS_PER_GRID) -> list[Job]:
@@ -270,19 +264,6 @@ def overhead(demos: GridDemos, repeats: int = 5) -> float:
     diffs = [lfdstl_rewards(demos, "peglearn").seconds - lfdstl_rewards(demos, "manual").seconds
              for _ in range(repeats)]
     return float(np.median(diffs))
-
-
-def t_interval(values) -> tuple[float, float]:
-    """Mean of ``values`` and the half-width of its 95% t-interval (0 for a single value)."""
-    x = np.asarray(values, dtype=float)
-    half = float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else 0.0
-    return float(x.mean()), half
-
-
-def mean_ci(values) -> tuple[float, list[float]]:
-    """Mean and 95% t-interval of ``values``, clipped to [0, 1]."""
-    mean, half = t_interval(values)
-    return mean, [max(0.0, mean - half), min(1.0, mean + half)]
 
 
 def summarize(df: pd.DataFrame, by) -> pd.DataFrame:

@@ -9,6 +9,7 @@ from scipy import stats
 from peg_utils.experiments.grid import experiment as ge
 from peg_utils.experiments.grid.demos import GridDemos, scores
 from peg_utils.experiments.grid.env import GridWorldEnv
+from peg_utils.rl.runs import mean_ci
 
 T1 = np.tanh(1.0)
 
@@ -75,15 +76,6 @@ def test_evaluate_trains_seeds_0_to_k_and_scores_each_on_its_own_evaluation_seed
     assert [r["seed"] for r in rows] == [0, 1, 2] and rows[2]["success"] == 0.10002
 
 
-def test_mean_ci_is_the_t_interval_over_seeds_clipped_to_0_1():
-    x = [0.7, 0.8, 0.75, 0.9, 0.6]
-    mean, (lo, hi) = ge.mean_ci(x)
-    ref = stats.t.interval(0.95, len(x) - 1, loc=np.mean(x), scale=stats.sem(x))
-    assert mean == pytest.approx(np.mean(x)) and (lo, hi) == pytest.approx(ref)
-    assert ge.mean_ci([0.0, 1.0, 1.0])[1] == [0.0, 1.0]  # clipped on both sides
-    assert ge.mean_ci([0.4]) == (0.4, [0.4, 0.4])
-
-
 def test_summarize_groups_and_counts_seeds():
     df = pd.DataFrame({"method": ["a", "a", "b", "b"], "success": [0.5, 0.7, 0.2, 0.2]})
     out = ge.summarize(df, ["method"]).set_index("method")
@@ -97,7 +89,7 @@ def test_with_several_layouts_the_interval_is_over_the_layout_means():
     df = pd.DataFrame({"method": "a", "layout": [0, 0, 1, 1, 2, 2],
                        "success": [0.5, 0.7, 0.8, 0.8, 0.3, 0.5]})
     out = ge.summarize(df, ["method"]).iloc[0]
-    mean, ci = ge.mean_ci([0.6, 0.8, 0.4])
+    mean, ci = mean_ci([0.6, 0.8, 0.4])
     assert out["success"] == pytest.approx(mean) and [out["ci_lo"], out["ci_hi"]] == pytest.approx(ci)
     assert out["n_layouts"] == 3 and out["seeds"] == 2 and out["ci_over"] == "layouts"
 

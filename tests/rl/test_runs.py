@@ -1,0 +1,62 @@
+"""peg_utils.rl.runs: local joblib runs and the same calls on a Dask cluster (a LocalCluster here)."""
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from peg_utils.rl.runs import SCHEDULER_VARIABLE, mean_ci, run_parallel, seed_summary, t_interval
+
+
+def square(x):
+    return x * x
+
+
+def square_and_worker(x):
+    from dask.distributed import get_worker
+
+    return x * x, get_worker().address
+
+
+def test_local_runs_return_results_in_input_order(monkeypatch):
+    monkeypatch.delenv(SCHEDULER_VARIABLE, raising=False)
+    assert run_parallel(square, [3, 1, 2], n_jobs=2, progress=False) == [9, 1, 4]
+    with pytest.raises(ValueError, match="n_jobs"):
+        run_parallel(square, [1], n_jobs=0)
+
+
+def test_the_same_calls_run_on_a_dask_cluster_named_by_the_environment(monkeypatch):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        monkeypatch.setenv(SCHEDULER_VARIABLE, cluster.scheduler_address)
+        out = run_parallel(square_and_worker, [3, 4], progress=False)
+        workers = set(cluster.scheduler.workers)
+    assert [value for value, _ in out] == [9, 16]
+    assert {address for _, address in out} <= workers  # computed by the cluster's workers, not locally
+
+
+def test_mean_ci_is_the_t_interval_over_seeds_clipped_to_0_1():
+    x = [0.7, 0.8, 0.75, 0.9, 0.6]
+    mean, (lo, hi) = mean_ci(x)
+    ref = stats.t.interval(0.95, len(x) - 1, loc=np.mean(x), scale=stats.sem(x))
+    assert mean == pytest.approx(np.mean(x)) and (lo, hi) == pytest.approx(ref)
+    assert mean_ci([0.0, 1.0, 1.0])[1] == [0.0, 1.0]  # clipped on both sides
+    assert mean_ci([0.4]) == (0.4, [0.4, 0.4])
+
+
+def test_three_seeds_give_the_wide_interval_of_two_degrees_of_freedom():
+    mean, half = t_interval([0.7, 0.8, 0.9])
+    assert mean == pytest.approx(0.8) and half == pytest.approx(4.3027 * 0.1 / np.sqrt(3), rel=1e-4)
+
+
+@pytest.mark.parametrize("bad", [[], [[0.5, 0.6]], [0.5, np.nan]])
+def test_bad_values_are_refused(bad):
+    with pytest.raises(ValueError, match="values"):
+        t_interval(bad)
+
+
+def test_seed_summary_gives_each_group_its_mean_and_interval_over_seeds():
+    out = seed_summary({"a": [0.7, 0.8, 0.9], "b": [0.5]})
+    assert out.loc["a", "success"] == pytest.approx(0.8) and out.loc["a", "n_seeds"] == 3
+    assert [out.loc["a", "ci_lo"], out.loc["a", "ci_hi"]] == pytest.approx(mean_ci([0.7, 0.8, 0.9])[1])
+    assert out.loc["b", "ci_lo"] == out.loc["b", "ci_hi"] == 0.5 and out.loc["a", "per_seed"] == [0.7, 0.8, 0.9]
