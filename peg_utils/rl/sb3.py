@@ -4,8 +4,8 @@ Generic over any gymnasium env with a ``Box`` observation and any reward callabl
 ``reward_fn(states: (B, d) array) -> (B,) array`` (e.g. a `rewards.RewardModel`):
 
 * `LearnedRewardVecEnv` replaces the env's reward by the learned reward of the state reached,
-  evaluated once per step in batch over all sub-envs; the env's own reward is kept in
-  ``info["true_reward"]``.
+  evaluated once per step in batch over all sub-envs, under one terminal-state rule (its docstring);
+  the env's own reward is kept in ``info["true_reward"]``.
 * `train` builds an sb3 algorithm (PPO, SAC, TD3, ...) and trains it with a tqdm progress bar.
 * `evaluate_success` runs N seeded episodes and returns the success rate with a 95% Wilson interval.
 """
@@ -23,7 +23,20 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 
 class LearnedRewardVecEnv(VecEnvWrapper):
-    """A VecEnv whose reward is ``reward_fn(s_{t+1})`` for the state each sub-env reached.
+    """A VecEnv whose reward is the learned reward ``reward_fn(s_{t+1})`` of the state each sub-env reached.
+
+    The terminal-state rule, one for every learned-reward env of the package: a learned reward must not
+    make a failure pay, nor make a state worth more than the goal.
+
+    * Each step pays ``reward_fn(s_{t+1})`` clipped to ``reward_range`` = (lo, hi), the lowest and highest
+      learned reward of the demonstrated states (`demo_reward_range`): a state no demonstration came
+      near is worth no more than the best demonstrated state and no less than the worst.
+    * A termination is absorbing at ``gamma``: a success (``info[success_key]`` true) pays
+      ``hi / (1 - gamma)``, the value of staying in the best demonstrated state for ever; any other
+      termination (collision, leaving the workspace) pays ``lo / (1 - gamma)``, the worst one's.
+      So no failure pays more than the worst demonstration, and no loop before the goal pays more than
+      reaching it.
+    * A time-limit truncation pays the clipped ``reward_fn(s_T)`` and is bootstrapped by the algorithm.
 
     Parameters
     ----------
@@ -31,38 +44,31 @@ class LearnedRewardVecEnv(VecEnvWrapper):
         The wrapped vectorised env (Box observations).
     reward_fn : callable (B, d) -> (B,)
         The learned reward, called once per step on the next states of all sub-envs. When a sub-env
-        finished and was auto-reset, its final state ``infos[i]["terminal_observation"]`` is used,
-        so the last transition of an episode is rewarded for where it ended, not for the new start.
-    absorbing_gamma : float in [0, 1), optional
-        If given, a *terminated* episode (not a time-limit truncation) treats its final state as
-        absorbing: the final transition gets ``reward_fn(s_T) / (1 - absorbing_gamma)``, the discounted
-        value of staying in s_T for ever. Without this, an agent with positive learned rewards is paid
-        for avoiding the goal and, with negative ones, for crashing early; pass the algorithm's gamma.
-    absorbing_key : str, optional
-        Absorb only terminations whose info has this key true (e.g. ``"is_success"``); others end
-        with the plain ``reward_fn(s_T)``. Default: every termination is absorbing.
+        finished and was auto-reset, its final state ``infos[i]["terminal_observation"]`` is used.
+    gamma : float in [0, 1)
+        The algorithm's discount.
+    reward_range : (lo, hi)
+        lo <= hi, finite.
+    success_key : str
+        The info key that is true on a successful termination.
 
     Each step's ``infos[i]["true_reward"]`` holds the env's own reward.
     """
 
-    def __init__(self, venv: VecEnv, reward_fn: Callable[[np.ndarray], np.ndarray],
-                 absorbing_gamma: float | None = None, absorbing_key: str | None = None):
+    def __init__(self, venv: VecEnv, reward_fn: Callable[[np.ndarray], np.ndarray], gamma: float,
+                 reward_range: tuple[float, float], success_key: str = "is_success"):
         if not callable(reward_fn):
             raise ValueError(f"reward_fn must be callable (B, d) -> (B,), got {type(reward_fn).__name__}")
-        if absorbing_gamma is not None and not 0.0 <= absorbing_gamma < 1.0:
-            raise ValueError(f"absorbing_gamma must be in [0, 1), got {absorbing_gamma}")
+        if not 0.0 <= gamma < 1.0:
+            raise ValueError(f"gamma must be in [0, 1), got {gamma}")
+        lo, hi = (float(v) for v in reward_range)
+        if not (np.isfinite([lo, hi]).all() and lo <= hi):
+            raise ValueError(f"reward_range must be finite (lo, hi) with lo <= hi, got {reward_range}")
         super().__init__(venv)
-        self.reward_fn = reward_fn
-        self.absorbing_gamma = absorbing_gamma
-        self.absorbing_key = absorbing_key
+        self.reward_fn, self.gamma, self.reward_range, self.success_key = reward_fn, float(gamma), (lo, hi), success_key
 
     def reset(self):
         return self.venv.reset()
-
-    def _absorbs(self, info) -> bool:
-        if info.get("TimeLimit.truncated", False):
-            return False
-        return bool(info.get(self.absorbing_key, False)) if self.absorbing_key else True
 
     def step_wait(self):
         obs, true_rewards, dones, infos = self.venv.step_wait()
@@ -74,21 +80,31 @@ class LearnedRewardVecEnv(VecEnvWrapper):
         rewards = np.asarray(self.reward_fn(reached), dtype=np.float64).reshape(-1)
         if rewards.shape != (self.num_envs,) or not np.isfinite(rewards).all():
             raise ValueError(f"reward_fn must return {self.num_envs} finite rewards, got {rewards!r}")
-        if self.absorbing_gamma is not None:
-            absorbed = dones & np.array([self._absorbs(info) for info in infos])
-            rewards = np.where(absorbed, rewards / (1.0 - self.absorbing_gamma), rewards)
+        lo, hi = self.reward_range
+        rewards = np.clip(rewards, lo, hi)
+        for i in np.flatnonzero(dones):
+            if not infos[i].get("TimeLimit.truncated", False):
+                rewards[i] = (hi if infos[i].get(self.success_key, False) else lo) / (1.0 - self.gamma)
         for info, true in zip(infos, true_rewards):
             info["true_reward"] = float(true)
         return obs, rewards.astype(np.float32), dones, infos
 
 
-def learned_reward_env(env_fn: Callable, reward_fn, n_envs: int = 4, seed: int = 0,
-                       absorbing_gamma: float | None = None, absorbing_key: str | None = None) -> LearnedRewardVecEnv:
+def demo_reward_range(reward_fn: Callable[[np.ndarray], np.ndarray], demo_states) -> tuple[float, float]:
+    """(lowest, highest) learned reward over the demonstrated states (a list of (L, d) arrays)."""
+    states = np.concatenate([np.asarray(s, dtype=np.float32) for s in demo_states])
+    values = np.asarray(reward_fn(states), dtype=np.float64)
+    if not np.isfinite(values).all():
+        raise ValueError("reward_fn returned non-finite rewards on the demonstrated states")
+    return float(values.min()), float(values.max())
+
+
+def learned_reward_env(env_fn: Callable, reward_fn, gamma: float, reward_range: tuple[float, float],
+                       n_envs: int = 4, seed: int = 0) -> LearnedRewardVecEnv:
     """``n_envs`` monitored copies of ``env_fn()`` (seeded seed, seed+1, ...) with the learned reward."""
     if int(n_envs) != n_envs or n_envs < 1:
         raise ValueError(f"n_envs must be a positive integer, got {n_envs}")
-    return LearnedRewardVecEnv(make_vec_env(env_fn, n_envs=int(n_envs), seed=seed), reward_fn, absorbing_gamma,
-                               absorbing_key)
+    return LearnedRewardVecEnv(make_vec_env(env_fn, n_envs=int(n_envs), seed=seed), reward_fn, gamma, reward_range)
 
 
 class TqdmCallback(BaseCallback):
@@ -111,6 +127,36 @@ class TqdmCallback(BaseCallback):
         self.bar.close()
 
 
+class SuccessCurve(BaseCallback):
+    """A learning curve: the success rate of the current policy at ``n_points`` evenly spaced training steps.
+
+    At steps total/n, 2 total/n, ... (the last point is taken on the trained model, after the final
+    update) the policy runs the same ``n_episodes`` seeded episodes (`evaluate_success`, deterministic),
+    so the points differ only by training. ``points`` is a list of (env steps, success rate).
+    """
+
+    def __init__(self, env_fn: Callable, total_timesteps: int, n_points: int = 10, n_episodes: int = 20,
+                 seed: int = 0):
+        super().__init__()
+        if int(n_points) != n_points or n_points < 1 or int(n_episodes) != n_episodes or n_episodes < 1:
+            raise ValueError(f"n_points and n_episodes must be positive integers, got {n_points}, {n_episodes}")
+        self.env_fn, self.n_episodes, self.seed = env_fn, int(n_episodes), seed
+        self.marks = [round(total_timesteps * k / n_points) for k in range(1, int(n_points))]
+        self.points: list[tuple[int, float]] = []
+
+    def _evaluate(self) -> None:
+        rate = evaluate_success(self.model, self.env_fn, self.n_episodes, seed=self.seed).rate
+        self.points.append((int(self.num_timesteps), rate))
+
+    def _on_step(self) -> bool:
+        while len(self.points) < len(self.marks) and self.num_timesteps >= self.marks[len(self.points)]:
+            self._evaluate()
+        return True
+
+    def _on_training_end(self) -> None:
+        self._evaluate()
+
+
 @contextlib.contextmanager
 def torch_threads(n: int):
     """Run a block with ``torch.set_num_threads(n)``, restoring the previous value afterwards."""
@@ -125,7 +171,7 @@ def torch_threads(n: int):
 
 
 def train(algo, venv: VecEnv, total_timesteps: int, seed: int = 0, progress: bool = True,
-          desc: str = "training", threads: int = 1, **algo_kwargs):
+          desc: str = "training", threads: int = 1, callback: BaseCallback | None = None, **algo_kwargs):
     """Train ``algo`` (an sb3 class or its name: "PPO", "SAC", "TD3", ...) on ``venv``.
 
     Parameters
@@ -140,6 +186,8 @@ def train(algo, venv: VecEnv, total_timesteps: int, seed: int = 0, progress: boo
         Show a tqdm bar.
     threads : int
         torch threads during training (1 by default: the machine is shared).
+    callback : sb3 callback, optional
+        Called during training besides the progress bar (e.g. a `SuccessCurve`).
     **algo_kwargs
         Passed to the algorithm, e.g. ``n_steps=512`` or ``policy_kwargs=...``.
 
@@ -158,7 +206,8 @@ def train(algo, venv: VecEnv, total_timesteps: int, seed: int = 0, progress: boo
     algo_kwargs.setdefault("policy", "MlpPolicy")
     with torch_threads(threads):
         model = algo(env=venv, seed=seed, verbose=0, device="cpu", **algo_kwargs)
-        model.learn(int(total_timesteps), callback=TqdmCallback(int(total_timesteps), desc) if progress else None)
+        callbacks = [TqdmCallback(int(total_timesteps), desc)] if progress else []
+        model.learn(int(total_timesteps), callback=callbacks + ([callback] if callback is not None else []))
     return model
 
 

@@ -48,9 +48,12 @@ def step_all(venv, actions):
     return venv.step_wait()
 
 
+WIDE = (-100.0, 100.0)  # a reward range that clips nothing here
+
+
 def test_reward_is_the_learned_reward_of_the_state_reached_in_one_batch():
     fn = CountingReward()
-    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk, Walk, Walk]), fn)
+    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk, Walk, Walk]), fn, 0.9, WIDE)
     venv.reset()
     obs, rewards, dones, infos = step_all(venv, [1, -1, 1])
     np.testing.assert_allclose(rewards, [1, -1, 1])
@@ -59,44 +62,51 @@ def test_reward_is_the_learned_reward_of_the_state_reached_in_one_batch():
     assert rewards.dtype == np.float32
 
 
-def test_final_transition_uses_the_terminal_observation_not_the_reset_state():
-    fn = CountingReward()
-    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk, Walk]), fn)
+def test_a_truncated_episode_is_rewarded_for_its_terminal_observation_not_the_reset_state():
+    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([lambda: Walk(horizon=2)] * 2), CountingReward(), 0.9, WIDE)
+    venv.reset()
+    step_all(venv, [1, -1])
+    obs, rewards, dones, infos = step_all(venv, [1, -1])
+    assert dones.tolist() == [True, True] and all(i["TimeLimit.truncated"] for i in infos)
+    np.testing.assert_allclose(obs[:, 0], [0, 0])  # auto-reset happened
+    np.testing.assert_allclose(rewards, [2, -2])  # but the reward is for where the episode ended
+
+
+def test_terminal_rule_success_absorbs_at_the_best_failure_at_the_worst_demonstrated_reward():
+    """Walk ends at +3 (success) or -3 (failure); the learned reward there is 3 / -3, but the rule pays
+    hi / (1 - gamma) and lo / (1 - gamma) whatever the reward of the final state."""
+    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk, Walk]), CountingReward(), 0.5, (-1.0, 2.0))
     venv.reset()
     for _ in range(2):
-        step_all(venv, [1, -1])
-    obs, rewards, dones, infos = step_all(venv, [1, -1])
-    assert dones.tolist() == [True, True]
-    np.testing.assert_allclose(obs[:, 0], [0, 0])  # auto-reset happened
-    np.testing.assert_allclose(rewards, [3, -3])  # but the reward is for where the episode ended
+        _, rewards, _, _ = step_all(venv, [1, -1])
+    np.testing.assert_allclose(rewards, [2.0, -1.0])  # positions 2 and -2: -2 is clipped to lo
+    _, rewards, dones, infos = step_all(venv, [1, -1])
+    assert dones.tolist() == [True, True] and infos[0]["is_success"] and not infos[1]["is_success"]
+    np.testing.assert_allclose(rewards, [2.0 / 0.5, -1.0 / 0.5])
     assert [i["true_reward"] for i in infos] == [10.0, -10.0]
 
 
-def test_absorbing_terminal_states_pay_their_reward_for_ever_but_not_on_truncation():
-    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk, lambda: Walk(horizon=3)]), CountingReward(),
-                                      absorbing_gamma=0.9)
+def test_a_failure_never_pays_more_than_the_worst_demonstrated_state_even_where_the_reward_is_high():
+    high_everywhere = lambda X: np.full(len(X), 50.0)  # noqa: E731
+    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk]), high_everywhere, 0.9, (0.5, 1.0))
     venv.reset()
-    step_all(venv, [1, 1])
-    step_all(venv, [1, -1])
-    _, rewards, dones, infos = step_all(venv, [1, -1])  # env 0 terminates at +3, env 1 truncates at -1
-    assert dones.tolist() == [True, True] and infos[1]["TimeLimit.truncated"]
-    np.testing.assert_allclose(rewards, [3 / (1 - 0.9), -1.0], rtol=1e-6)
+    for _ in range(3):
+        _, rewards, dones, _ = step_all(venv, [-1])
+    assert dones.tolist() == [True]
+    np.testing.assert_allclose(rewards, [0.5 / (1 - 0.9)], rtol=1e-6)
 
 
-def test_absorbing_key_limits_absorption_to_flagged_terminations():
-    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk, Walk]), CountingReward(), absorbing_gamma=0.5,
-                                      absorbing_key="is_success")
-    venv.reset()
-    for _ in range(2):
-        step_all(venv, [1, -1])
-    _, rewards, *_ = step_all(venv, [1, -1])
-    np.testing.assert_allclose(rewards, [3 / 0.5, -3])
+def test_demo_reward_range_is_the_min_and_max_over_every_demonstrated_state():
+    lo, hi = rl_sb3.demo_reward_range(CountingReward(), [np.array([[1.0, 1], [4, 1]]), np.array([[-2.0, 1]])])
+    assert (lo, hi) == (-2.0, 4.0)
+    with pytest.raises(ValueError, match="non-finite"):
+        rl_sb3.demo_reward_range(lambda X: np.full(len(X), np.inf), [np.zeros((2, 2))])
 
 
 @pytest.mark.parametrize("fn, match", [(lambda X: X[:1, 0], "finite rewards"),
                                        (lambda X: np.full(len(X), np.nan), "finite rewards")])
 def test_bad_reward_outputs_are_rejected(fn, match):
-    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk, Walk]), fn)
+    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk, Walk]), fn, 0.9, WIDE)
     venv.reset()
     with pytest.raises(ValueError, match=match):
         step_all(venv, [1, 1])
@@ -104,15 +114,18 @@ def test_bad_reward_outputs_are_rejected(fn, match):
 
 def test_constructor_rejects_bad_arguments():
     with pytest.raises(ValueError, match="callable"):
-        rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk]), 3.0)
-    with pytest.raises(ValueError, match="absorbing_gamma"):
-        rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk]), CountingReward(), absorbing_gamma=1.0)
+        rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk]), 3.0, 0.9, WIDE)
+    with pytest.raises(ValueError, match="gamma"):
+        rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk]), CountingReward(), 1.0, WIDE)
+    for bad in ((2.0, 1.0), (0.0, np.nan)):
+        with pytest.raises(ValueError, match="reward_range"):
+            rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk]), CountingReward(), 0.9, bad)
     with pytest.raises(ValueError, match="n_envs"):
-        rl_sb3.learned_reward_env(Walk, CountingReward(), n_envs=0)
+        rl_sb3.learned_reward_env(Walk, CountingReward(), 0.9, WIDE, n_envs=0)
 
 
 def test_learned_reward_env_is_seeded_and_monitored():
-    venv = rl_sb3.learned_reward_env(Walk, CountingReward(), n_envs=2, seed=4)
+    venv = rl_sb3.learned_reward_env(Walk, CountingReward(), 0.9, WIDE, n_envs=2, seed=4)
     assert venv.num_envs == 2
     venv.reset()
     for _ in range(3):
@@ -162,7 +175,7 @@ def test_evaluate_success_counts_time_limits_and_capped_episodes_apart():
 
 
 def test_td3_trains_and_evaluates_on_a_learned_reward():
-    venv = rl_sb3.learned_reward_env(Walk, CountingReward(), n_envs=1, seed=0, absorbing_gamma=0.9)
+    venv = rl_sb3.learned_reward_env(Walk, CountingReward(), 0.9, WIDE, n_envs=1, seed=0)
     model = rl_sb3.train("TD3", venv, 200, seed=0, learning_starts=50, buffer_size=500, batch_size=32,
                          policy_kwargs={"net_arch": [16, 16]})
     assert model.num_timesteps >= 200 and model.replay_buffer.size() > 0
@@ -202,8 +215,8 @@ def test_train_runs_ppo_seeded_and_restores_torch_threads():
     import torch
 
     before = torch.get_num_threads()
-    models = [rl_sb3.train("PPO", rl_sb3.learned_reward_env(Walk, CountingReward(), n_envs=2, seed=0), 128, seed=1,
-                           progress=True, n_steps=32, batch_size=32, n_epochs=2) for _ in range(2)]
+    models = [rl_sb3.train("PPO", rl_sb3.learned_reward_env(Walk, CountingReward(), 0.9, WIDE, n_envs=2, seed=0), 128,
+                           seed=1, progress=True, n_steps=32, batch_size=32, n_epochs=2) for _ in range(2)]
     assert torch.get_num_threads() == before
     assert models[0].num_timesteps >= 128
     obs = np.array([[0.0, 1.0], [2.0, 1.0]], np.float32)
@@ -215,8 +228,21 @@ def test_train_runs_ppo_seeded_and_restores_torch_threads():
 
 
 def test_train_validates_arguments():
-    venv = rl_sb3.learned_reward_env(Walk, CountingReward(), n_envs=1)
+    venv = rl_sb3.learned_reward_env(Walk, CountingReward(), 0.9, WIDE, n_envs=1)
     with pytest.raises(ValueError, match="unknown sb3 algorithm"):
         rl_sb3.train("NotAnAlgo", venv, 10)
     with pytest.raises(ValueError, match="total_timesteps"):
         rl_sb3.train("PPO", venv, 0)
+
+
+def test_success_curve_evaluates_the_same_episodes_at_evenly_spaced_steps_and_after_training():
+    venv = rl_sb3.learned_reward_env(Walk, CountingReward(), 0.9, WIDE, n_envs=2, seed=0)
+    curve = rl_sb3.SuccessCurve(Walk, 256, n_points=4, n_episodes=3, seed=11)
+    model = rl_sb3.train("PPO", venv, 256, seed=0, progress=False, callback=curve, n_steps=32, batch_size=32,
+                         n_epochs=1)
+    steps = [s for s, _ in curve.points]
+    assert len(steps) == 4 and steps == sorted(steps) and steps[-1] == model.num_timesteps
+    assert steps[0] >= 64 and all(r in (0.0, 1 / 3, 2 / 3, 1.0) for _, r in curve.points)
+    assert curve.points[-1][1] == rl_sb3.evaluate_success(model, Walk, n_episodes=3, seed=11).rate
+    with pytest.raises(ValueError, match="positive integers"):
+        rl_sb3.SuccessCurve(Walk, 100, n_points=0)
