@@ -122,12 +122,47 @@ def wall_distance(px: float, py: float) -> float:
     return min(INNER_HALF[0] - abs(px), INNER_HALF[1] - abs(py))
 
 
+def _rectangle_distance(px, py, cx, cy, yaw, half_x, half_y) -> float:
+    """Signed distance from a point to a rectangle centred at (cx, cy) turned by yaw (negative inside)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    u = abs((px - cx) * c + (py - cy) * s) - half_x
+    v = abs((py - cy) * c - (px - cx) * s) - half_y
+    return math.hypot(max(u, 0.0), max(v, 0.0)) + min(max(u, v), 0.0)
+
+
 def cube_distance(px: float, py: float, cx: float, cy: float, yaw: float) -> float:
     """Signed distance from a point to the footprint of a cube centred at (cx, cy) turned by yaw."""
+    return _rectangle_distance(px, py, cx, cy, yaw, CUBE_SIZE / 2, CUBE_SIZE / 2)
+
+
+def cube_corners(x: float, y: float, yaw: float) -> np.ndarray:
+    """(4, 2) footprint corners of a cube centred at (x, y) turned by yaw."""
+    h = CUBE_SIZE / 2
+    c, s = np.cos(yaw), np.sin(yaw)
+    local = np.array([(h, h), (-h, h), (-h, -h), (h, -h)])
+    return np.array([x, y]) + local @ np.array([[c, s], [-s, c]])
+
+
+def safety_clearance(x: float, y: float, yaw: float, obstacles) -> float:
+    """Margin (m) of the robot at (x, y, yaw) to robo-gym's collision tests (module doc); < 0 iff ``collided()``.
+
+    The minimum of (ii) the scanners' range to the nearest surface (all 1012 beams) minus COLLISION_RANGE,
+    (iii) a corner's distance to a cube centre minus SAFETY_RADIUS, (i) the footprint's gap to the walls
+    and cubes. ``obstacles`` is (3, 3): cube x, y, yaw."""
     c, s = math.cos(yaw), math.sin(yaw)
-    u = abs((px - cx) * c + (py - cy) * s) - CUBE_SIZE / 2
-    v = abs((py - cy) * c - (px - cx) * s) - CUBE_SIZE / 2
-    return math.hypot(max(u, 0.0), max(v, 0.0)) + min(max(u, v), 0.0)
+    scanners = [(x + c * u - s * v, y + s * u + c * v) for u, v, *_ in SCANNERS]
+    corners = box_corners(x, y, yaw)
+    margins = [min(wall_distance(px, py) for px, py in scanners) - COLLISION_RANGE,
+               min(wall_distance(px, py) for px, py in corners)]
+    half = (ROBOT_SIZE[0] / 2, ROBOT_SIZE[1] / 2)
+    for cx, cy, cyaw in np.asarray(obstacles, dtype=float):
+        margins.append(min(cube_distance(px, py, cx, cy, cyaw) for px, py in scanners) - COLLISION_RANGE)
+        margins.append(min(math.hypot(px - cx, py - cy) for px, py in corners) - SAFETY_RADIUS)
+        # two disjoint convex boxes are closest at a corner of one of them (neither box can span the other)
+        margins.append(min(min(cube_distance(px, py, cx, cy, cyaw) for px, py in corners),
+                           min(_rectangle_distance(px, py, x, y, yaw, *half)
+                               for px, py in cube_corners(cx, cy, cyaw))))
+    return float(min(margins))
 
 
 class MirNavEnv(gym.Env):

@@ -209,6 +209,26 @@ def test_point_distances_to_walls_and_cubes():
     assert mir_nav.cube_distance(1.0 + u, 2.0 + v, 1.0, 2.0, 0.7) == pytest.approx(math.hypot(0.1, 0.1))
 
 
+@pytest.mark.parametrize("seed", [1, 2])
+def test_safety_clearance_is_negative_exactly_when_the_env_reports_a_collision(env, seed):
+    """2000 random poses per layout, many near a wall or a cube: the sign of the clearance (phi_s's
+    signal) and robo-gym's three collision tests agree everywhere."""
+    _, info = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    hx, hy = mir_nav.INNER_HALF
+    near = info["obstacles"][rng.integers(0, 3, 1000), :2] + rng.uniform(-0.9, 0.9, (1000, 2))
+    poses = np.vstack([np.column_stack([rng.uniform(-hx, hx, 1000), rng.uniform(-hy, hy, 1000)]), near])
+    poses = np.clip(poses, -np.array(mir_nav.INNER_HALF) + 0.01, np.array(mir_nav.INNER_HALF) - 0.01)
+    collided = clear = 0
+    for (x, y), yaw in zip(poses, rng.uniform(-np.pi, np.pi, len(poses)), strict=True):
+        env.reset(options={"start_pose": (x, y, yaw), "goal": info["goal"], "obstacles": info["obstacles"]})
+        clearance = mir_nav.safety_clearance(x, y, yaw, info["obstacles"])
+        assert (clearance < 0) == env.collided(), (x, y, yaw, clearance)
+        collided += clearance < 0
+        clear += clearance > 0.05
+    assert collided > 300 and clear > 300  # both sides are well sampled
+
+
 def test_driving_into_a_wall_terminates_with_the_collision_reward(env):
     env.reset(seed=0, options=dict(start_pose=(1.8, -2.6, 0.0), **LANE))
     for _ in range(40):
