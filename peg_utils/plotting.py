@@ -102,33 +102,73 @@ def draw_dag(graph: PerformanceGraph | nx.DiGraph, ax=None, title: str | None = 
 
 
 def reward_heatmap(values: np.ndarray, extent: Sequence[float], ax=None, title: str | None = None,
-                   cmap: str = "viridis", colorbar: bool = True, **imshow_kwargs):
-    """Show a 2-D reward map ``values[row=y, col=x]`` over ``extent = (x0, x1, y0, y1)``."""
+                   cmap: str = "viridis", colorbar: bool = True, colorbar_label: str = "reward",
+                   **imshow_kwargs):
+    """Show a 2-D reward map ``values[row=y, col=x]`` over ``extent = (x0, x1, y0, y1)``; pass the same
+    ``vmin``/``vmax`` to maps that are compared, so one colour means one value."""
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 4))
     im = ax.imshow(values, origin="lower", extent=extent, cmap=cmap, aspect="auto", **imshow_kwargs)
     if colorbar:
-        ax.figure.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+        ax.figure.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label=colorbar_label)
     if title:
         ax.set_title(title, fontsize=10)
     return ax
 
 
 def bar_chart(groups: Sequence[str], series: dict[str, Sequence[float]], ax=None, errors=None,
-              ylabel: str = "", title: str | None = None, colors: dict[str, str] | None = None):
+              ylabel: str = "", title: str | None = None, colors: dict[str, str] | None = None,
+              hatched: Sequence[str] = (), legend_outside: bool = False):
     """Grouped bars: one group per entry of ``groups``, one bar per series (optional error bars;
-    ``colors`` maps a series to its colour, so a quantity keeps its colour across panels)."""
+    ``colors`` maps a series to its colour, so a quantity keeps its colour across panels). Series named
+    in ``hatched`` (e.g. the paper's values) are drawn as hatched outlines, so they do not read as ours;
+    ``legend_outside`` puts the legend right of the axes, off the data."""
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 3.5))
     width = 0.8 / max(len(series), 1)
     x = np.arange(len(groups))
     for k, (name, vals) in enumerate(series.items()):
         yerr = None if errors is None else errors.get(name)
-        ax.bar(x + (k - (len(series) - 1) / 2) * width, vals, width, label=name, yerr=yerr, capsize=3,
-               color=(colors or {}).get(name))
+        color = (colors or {}).get(name)
+        style = {"facecolor": "none", "edgecolor": color or "0.3", "hatch": "///", "lw": 1.0} if name in hatched \
+            else {"color": color}
+        ax.bar(x + (k - (len(series) - 1) / 2) * width, vals, width, label=name, yerr=yerr, capsize=3, **style)
     ax.set_xticks(x, groups)
     ax.set_ylabel(ylabel)
-    ax.legend(fontsize=8)
+    if legend_outside:
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    else:
+        ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return ax
+
+
+def learning_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], ax=None, title: str | None = None,
+                    colors: dict[str, str] | None = None, ylabel: str = "success rate"):
+    """Success vs training steps: per label, the mean over seeds (line), its 95% t-interval over seeds
+    (band, clipped to [0, 1]) and each seed (thin line). ``curves[label] = (steps (P,), rates (seeds, P))``."""
+    from .rl.runs import mean_ci
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 3.5))
+    for name, (steps, rates) in curves.items():
+        rates = np.atleast_2d(np.asarray(rates, dtype=float))
+        if rates.shape[1] != len(steps):
+            raise ValueError(f"{name}: {rates.shape[1]} rates per seed for {len(steps)} steps")
+        color = (colors or {}).get(name)
+        per_step = [mean_ci(col) for col in rates.T]
+        mean = np.array([m for m, _ in per_step])
+        (line,) = ax.plot(steps, mean, marker="o", ms=3, lw=1.8, color=color,
+                          label=f"{name} (mean of {len(rates)} seeds, 95% band)")
+        ax.fill_between(steps, [ci[0] for _, ci in per_step], [ci[1] for _, ci in per_step], color=line.get_color(),
+                        alpha=0.2, lw=0)
+        for seed_rates in rates:
+            ax.plot(steps, seed_rates, lw=0.6, alpha=0.5, color=line.get_color())
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("training env steps")
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     if title:
         ax.set_title(title, fontsize=10)
     return ax

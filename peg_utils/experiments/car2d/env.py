@@ -188,15 +188,18 @@ class Car2DEnv(gym.Env):
         return self._obs(), reward, event is not None, truncated, self._info(event)
 
 
-def draw_layout(ax=None, show_safe=True, title=None):
+def draw_layout(ax=None, show_safe=True, title=None, lane=True):
     """Draw the lane (= workspace), the parked car (purple), the goal (yellow) and the start.
 
     Parameters
     ----------
     ax : matplotlib Axes, optional
     show_safe : bool
-        Also draw the D_SAFE contour around the parked car (dashed).
+        Also draw the D_SAFE contour around the parked car (dashed): its hindrance region.
     title : str, optional
+    lane : bool
+        Fill the lane; False draws only its border and the goal's outline, so that a reward map
+        underneath stays visible.
 
     Returns
     -------
@@ -208,7 +211,8 @@ def draw_layout(ax=None, show_safe=True, title=None):
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 4))
     x0, x1, y0, y1 = WORKSPACE
-    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="#fff6c8", edgecolor="k", lw=1, zorder=0))
+    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="#fff6c8" if lane else "none", edgecolor="k", lw=1,
+                           zorder=0 if lane else 2))
     (ox, oy), h = OBSTACLE_CENTER, OBSTACLE_HALF
     ax.add_patch(Rectangle((ox - h, oy - h), 2 * h, 2 * h, color="#7b3fa0", zorder=2, label="parked car"))
     if show_safe:
@@ -216,7 +220,8 @@ def draw_layout(ax=None, show_safe=True, title=None):
         ax.add_patch(FancyBboxPatch((ox - h, oy - h), 2 * h, 2 * h, boxstyle=f"round,pad={r}", fill=False,
                                     ls="--", ec="#7b3fa0", lw=1, zorder=2, label=f"d_obs = {D_SAFE:g}"))
     (gx, gy), g = GOAL_CENTER, GOAL_HALF
-    ax.add_patch(Rectangle((gx - g, gy - g), 2 * g, 2 * g, color="#f2c200", zorder=2, label="goal"))
+    ax.add_patch(Rectangle((gx - g, gy - g), 2 * g, 2 * g, facecolor="#f2c200" if lane else "none", edgecolor="#f2c200",
+                           lw=1 if lane else 2, zorder=2, label="goal"))
     ax.plot(*START[:2], marker="o", color="k", ms=5, zorder=3, label="start")
     ax.set_xlim(x0 - 1, x1 + 1)
     ax.set_ylim(y0 - 1, y1 + 1)

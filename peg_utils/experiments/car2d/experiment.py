@@ -68,7 +68,7 @@ EPS = 0.1
 #: Values of the non-positional state dims in the reward maps: heading along the lane, the good
 #: demonstrations' typical speed, so x' = v and the other rates 0.
 MAP_FIXED = {"theta": 0.0, "v": 2.5, "xdot": 2.5, "ydot": 0.0, "thetadot": 0.0, "vdot": 0.0}
-#: PPO settings (sb3 defaults otherwise); terminal states are absorbing (see `peg_utils.rl.sb3`).
+#: PPO settings (sb3 defaults otherwise); the terminal-state rule is `peg_utils.rl.sb3.LearnedRewardVecEnv`'s.
 PPO_KWARGS = {"n_steps": 256, "batch_size": 256, "gamma": 0.99}
 N_ENVS = 4
 
@@ -78,8 +78,11 @@ class Config:
     """Everything notebook 02 sets: the budget's sizes and the fixed settings, recorded in metrics.json."""
 
     max_epochs: int                 # cap on the reward MLP's epochs (early stopping decides below it)
-    timesteps: int                  # PPO env steps per reward
-    episodes: int                   # evaluation episodes per policy
+    timesteps: int                  # PPO env steps per run
+    episodes: int                   # evaluation episodes per run
+    seeds: int                      # training seeds per DAG (reward MLP and PPO)
+    curve_points: int = 10          # learning-curve checkpoints per run
+    curve_episodes: int = 20        # fixed episodes per checkpoint
     eps: float = EPS
     tanh_scale: float = 1.0
     t_fast: float = T_FAST
@@ -88,8 +91,8 @@ class Config:
     n_envs: int = N_ENVS
 
 
-CONFIGS = {"fast": Config(max_epochs=15, timesteps=8_192, episodes=20),
-           "full": Config(max_epochs=200, timesteps=300_000, episodes=100)}
+CONFIGS = {"fast": Config(max_epochs=15, timesteps=4_096, episodes=20, seeds=2, curve_points=3, curve_episodes=3),
+           "full": Config(max_epochs=200, timesteps=300_000, episodes=100, seeds=3)}
 
 
 def config(budget: str | None = None) -> Config:
@@ -136,20 +139,13 @@ def rank_correlation(a, b) -> float:
     return float(spearmanr(a, b).statistic)
 
 
-def learned_env(reward_fn, seed: int = 0):
-    """`N_ENVS` copies of `Car2DEnv` paying the learned reward; every termination (goal, collision,
-    leaving the workspace) is absorbing at PPO's gamma, a time-limit truncation is not."""
+def learned_env(reward_fn, reward_range: tuple[float, float], seed: int = 0):
+    """`N_ENVS` copies of `Car2DEnv` paying the learned reward under the terminal-state rule of
+    `peg_utils.rl.sb3.LearnedRewardVecEnv` at PPO's gamma (``reward_range``: the demonstrated states')."""
     from peg_utils.rl.sb3 import learned_reward_env
 
-    return learned_reward_env(car2d.Car2DEnv, reward_fn, n_envs=N_ENVS, seed=seed,
-                              absorbing_gamma=PPO_KWARGS["gamma"])
-
-
-def train_policy(reward_fn, timesteps: int, seed: int = 0, desc: str = "PPO"):
-    """PPO on `learned_env` (sb3 defaults but `PPO_KWARGS`)."""
-    from peg_utils.rl.sb3 import train
-
-    return train("PPO", learned_env(reward_fn, seed), timesteps, seed=seed, desc=desc, **PPO_KWARGS)
+    return learned_reward_env(car2d.Car2DEnv, reward_fn, PPO_KWARGS["gamma"], reward_range, n_envs=N_ENVS,
+                              seed=seed)
 
 
 def rollout(policy, seed: int) -> pd.DataFrame:

@@ -1,0 +1,162 @@
+"""Notebook 02's figures, tables and generated text: reward maps with the scene drawn on them, the
+policies' paths over the reward they were trained on, the reward along the good demonstrations (the
+diagnosis of a failed policy) and the closing "paper vs ours" table."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from peg_utils.plotting import reward_heatmap
+
+from . import env as car2d
+from . import experiment as ce
+
+#: One colour per DAG in every figure of the notebook.
+COLORS = {"peglearn": "tab:blue", "manual": "tab:orange"}
+LABELS = {"peglearn": "PeGLearn DAG", "manual": "user DAG"}
+EVENT_COLORS = {"goal": "tab:green", "collision": "tab:red", "left_workspace": "tab:purple", "horizon": "k"}
+SPEC_LEGEND = ("phi1: reach the goal (d_goal < 1); phi2: avoid the parked car (d_obs >= 3); "
+               "phi3: stay in the workspace; phi4: reach the goal within T_FAST")
+
+
+def shared_maps(models: dict, reward_ranges: dict) -> tuple[dict, tuple, tuple[float, float]]:
+    """Each model's reward map, clipped to its demonstrated range (what the agent is paid), the extent,
+    and one colour range (vmin, vmax) for all of them."""
+    maps = {}
+    for key, model in models.items():
+        values, extent = ce.reward_map(model)
+        maps[key] = np.clip(values, *reward_ranges[key])
+    lo = min(float(v.min()) for v in maps.values())
+    hi = max(float(v.max()) for v in maps.values())
+    return maps, extent, (lo, hi)
+
+
+def draw_map(ax, values, extent, vlim, title, colorbar=True):
+    """One reward map with the lane border, the parked car, its d_obs = 3 hindrance region and the goal."""
+    reward_heatmap(values, extent, ax=ax, title=title, vmin=vlim[0], vmax=vlim[1], colorbar=colorbar,
+                   colorbar_label="learned reward R(s) (clipped)")
+    car2d.draw_layout(ax, lane=False)
+    ax.set_title(title, fontsize=10)
+    ax.set_aspect("equal")
+    return ax
+
+
+def draw_paths(ax, paths, lw=0.8):
+    """Policy paths coloured by how they ended (goal / collision / left the workspace / time limit)."""
+    for path in paths:
+        ax.plot(path["x"], path["y"], color=EVENT_COLORS[path.attrs["event"]], lw=lw, alpha=0.8)
+        ax.plot(path["x"].iloc[-1], path["y"].iloc[-1], "o", ms=3, color=EVENT_COLORS[path.attrs["event"]])
+    return ax
+
+
+def event_legend(ax, **kwargs):
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=c, lw=1.5, label="ended: " + e.replace("_", " ")) for e, c in EVENT_COLORS.items()]
+    return ax.legend(handles=handles, **kwargs)
+
+
+def reward_along_demos(model, demos, reward_range) -> pd.DataFrame:
+    """For each good demonstration: the clipped learned reward at its final (goal) state, its peak along
+    the drive, where the peak is (time, distance to the goal) - a peak short of the goal is a place
+    where stopping pays as much as arriving."""
+    rows = []
+    for d in demos:
+        if d.attrs["label"] != "good":
+            continue
+        r = np.clip(model(d[list(car2d.STATE_NAMES)].to_numpy(dtype=np.float32)), *reward_range)
+        k = int(np.argmax(r))
+        rows.append({"demo": d.attrs["name"], "R_at_goal": round(float(r[-1]), 3), "R_peak": round(float(r[k]), 3),
+                     "peak_t_s": round(float(d["t"].iloc[k]), 1), "peak_d_goal": round(float(d["d_goal"].iloc[k]), 2),
+                     "duration_s": round(float(d["t"].iloc[-1]), 1)})
+    return pd.DataFrame(rows).set_index("demo")
+
+
+def final_states(runs, gamma: float = ce.PPO_KWARGS["gamma"]) -> pd.DataFrame:
+    """Per DAG, over every seed's kept paths: how they ended, the mean clipped reward at their final states,
+    and the value of staying there for ever vs the value of the goal, hi / (1 - gamma)."""
+    rows = []
+    for dag in dict.fromkeys(r.dag for r in runs):
+        mine = [r for r in runs if r.dag == dag]
+        events = pd.Series([p.attrs["event"] for r in mine for p in r.paths]).value_counts()
+        final = np.mean([np.clip(r.reward(np.array([p[list(car2d.STATE_NAMES)].to_numpy(np.float32)[-1]])),
+                                 *r.reward_range)[0] for r in mine for p in r.paths])
+        hi = np.mean([r.reward_range[1] for r in mine])
+        rows.append({"dag": dag, **{f"ended_{e}": int(events.get(e, 0)) for e in EVENT_COLORS},
+                     "R_final_mean": round(float(final), 3),
+                     "value_staying_there": round(float(final) / (1 - gamma), 1),
+                     "value_of_the_goal": round(float(hi) / (1 - gamma), 1)})
+    return pd.DataFrame(rows).set_index("dag")
+
+
+def sensitivity_text(table: pd.DataFrame) -> str:
+    """The sensitivity grid's findings, from its rows (notebook 02, section 3b)."""
+    main = table[table.main].iloc[0]
+    top = table[table.phi1_on_top]
+    user = table[table.same_order_as_user_dag]
+    full = table[(table.matched == 5) & (table.extra == 0)]
+    settings = lambda t: sorted({f"demos={r.demos}, delta={r.delta:g}, T_FAST={r.t_fast:g}, {r.scale} scale"  # noqa: E731
+                                 for r in t.itertuples()})
+    lines = [f"- **Main setting** (all demos, delta = {main.delta:g}, T_FAST = {main.t_fast:g} s, common scale, "
+             f"eps = {main.eps:g}): {main.matched} of the paper's 5 edges, {main.reversed} reversed, "
+             f"{main.extra} extra; "
+             f"orders the specs as the user DAG: {'yes' if main.same_order_as_user_dag else 'no'}.",
+             f"- **phi1 on top** (the paper's figure) in {len(top)} of {len(table)} cells"
+             + (": " + "; ".join(settings(top)) + "." if len(top) else ".")]
+    lines.append(f"- **The paper's DAG exactly** (5 matched, no extra edge) in {len(full)} cells"
+                 + (": " + "; ".join(settings(full)) + "." if len(full) else "."))
+    at_main = user[(user.demos == "all") & (user.delta == main.delta) & (user.t_fast == main.t_fast)
+                   & (user.scale == main.scale)]
+    lines.append(f"- **The user DAG's order** in {len(user)} cells; at the main setting for eps in "
+                 f"{sorted(at_main.eps.tolist())}.")
+    return "\n".join(lines)
+
+
+def policy_text(summary: pd.DataFrame, target: float = 0.8) -> str:
+    """One line per DAG: mean success over seeds with its interval, and whether it meets ``target``."""
+    lines = []
+    for dag, row in summary.iterrows():
+        verdict = "meets" if row.ci_lo >= target else "is below" if row.ci_hi < target else "is inconclusive for"
+        lines.append(f"- **{LABELS[dag]}**: mean success {row.success:.2f}, 95% interval over {row.n_seeds} seeds "
+                     f"[{row.ci_lo:.2f}, {row.ci_hi:.2f}] (per seed {row.per_seed}): {verdict} our target of "
+                     f"{target:.2f}.")
+    return "\n".join(lines)
+
+
+def closing_table(cmp: dict, matches_user: bool, seconds: dict, summary: pd.DataFrame,
+                  rank_corr: float) -> pd.DataFrame:
+    """Paper vs ours for every quantity of notebook 02, from the computed values."""
+    rows = [("learned DAG: paper's edges matched (of 5)", "5", str(cmp["matched"])),
+            ("learned DAG: edges reversed / extra", "0 / 0", f"{cmp['reversed']} / {cmp['extra']}"),
+            ("learned DAG orders the specs as the user DAG", "no (phi1 on top)", "yes" if matches_user else "no"),
+            ("reward inference, PeGLearn DAG (s, max over seeds)", "< 30", f"{seconds['peglearn']:.1f}"),
+            ("reward inference, user DAG (s, max over seeds)", "< 30", f"{seconds['manual']:.1f}"),
+            ("reward maps: rank correlation PeGLearn vs user", "not given", f"{rank_corr:.2f}")]
+    for dag, row in summary.iterrows():
+        rows.append((f"PPO success on the {LABELS[dag]} reward (beyond the paper)", "not trained",
+                     f"{row.success:.2f} [{row.ci_lo:.2f}, {row.ci_hi:.2f}], {row.n_seeds} seeds"))
+    return pd.DataFrame(rows, columns=["quantity", "paper", "ours"]).set_index("quantity")
+
+
+def diagnosis_text(summary: pd.DataFrame, finals: pd.DataFrame, profiles: dict, target: float = 0.8) -> str:
+    """Per DAG, from the measured paths and rewards: how the episodes end, what staying there is worth
+    against the goal, and whether the reward peaks before the goal along the good demonstrations."""
+    lines = []
+    for dag, row in summary.iterrows():
+        f, prof = finals.loc[dag], profiles[dag]
+        ended = {e: int(f[f"ended_{e}"]) for e in EVENT_COLORS if f[f"ended_{e}"]}
+        total = sum(ended.values())
+        how = ", ".join(f"{n} of {total} {e.replace('_', ' ')}" for e, n in sorted(ended.items(), key=lambda x: -x[1]))
+        before = prof[prof.R_peak > prof.R_at_goal + 1e-3]
+        peak = (f"along {len(before)} of the {len(prof)} good demonstrations the reward peaks before the goal "
+                f"(at d_goal {before.peak_d_goal.min():.1f}-{before.peak_d_goal.max():.1f}; peak "
+                f"{before.R_peak.mean():.2f} vs {before.R_at_goal.mean():.2f} at the goal, means)" if len(before)
+                else "along every good demonstration the reward is highest at the goal "
+                f"({prof.R_at_goal.mean():.2f} mean)")
+        status = "reaches" if row.success >= target else "falls short of"
+        lines.append(f"- **{LABELS[dag]}** ({status} the {target:.1f} target, mean {row.success:.2f}): the kept paths "
+                     f"ended {how}. At their final states the clipped reward averages {f.R_final_mean:.2f}: staying "
+                     f"there for ever is worth {f.value_staying_there:.0f}, the goal {f.value_of_the_goal:.0f}. "
+                     f"{peak[0].upper() + peak[1:]}.")
+    return "\n".join(lines)
