@@ -33,7 +33,9 @@ from pathlib import Path
 
 import numpy as np
 
-BUDGETS = ("fast", "full")
+#: fast: CI (< 3 min per notebook); full: the committed results; paper: the paper's own training budgets
+#: where they exceed ours (notebook 03; other notebooks run their full budget), results to results/_paper/.
+BUDGETS = ("fast", "full", "paper")
 ROOT = Path(__file__).resolve().parent.parent
 #: A reproduced value within this relative difference of the paper's "matches"; within CLOSE, "close".
 MATCH_RTOL, CLOSE_RTOL = 0.02, 0.10
@@ -49,8 +51,11 @@ def budget() -> str:
 
 def select_config(configs: dict, name: str | None = None):
     """The configuration of budget ``name`` (default: the current `budget()`) from an experiment's
-    ``CONFIGS = {"fast": Config(...), "full": Config(...)}``; an unknown budget is an error."""
+    ``CONFIGS = {"fast": Config(...), "full": Config(...)}``; an unknown budget is an error.
+    ``paper`` falls back to ``full`` for an experiment without a paper-scale configuration."""
     name = budget() if name is None else name
+    if name == "paper" and "paper" not in configs and "full" in configs:
+        name = "full"
     if name not in configs:
         raise ValueError(f"budget must be one of {tuple(configs)}, got {name!r}")
     return configs[name]
@@ -73,7 +78,7 @@ def results_dir() -> Path:
     if override:
         base = Path(override)
     else:
-        base = ROOT / "results" if budget() == "full" else ROOT / "results" / "_fast"
+        base = ROOT / "results" if budget() == "full" else ROOT / "results" / f"_{budget()}"
     variant = os.environ.get("PEG_RESULTS_VARIANT")
     return base / variant if variant else base
 

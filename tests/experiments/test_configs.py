@@ -1,5 +1,5 @@
-"""One configuration per experiment: both budgets carry the same keys, fast never exceeds full,
-and the resolved configuration goes into metrics.json."""
+"""One configuration per experiment: the budgets carry the same keys, fast never exceeds full (nor full
+the paper's budget, where an experiment has one), and the resolved configuration goes into metrics.json."""
 
 import dataclasses
 import json
@@ -34,10 +34,22 @@ def at_most(fast, full, where):
 @pytest.mark.parametrize("name", EXPERIMENTS)
 def test_budgets_share_keys_and_fast_is_at_most_full(name):
     configs = EXPERIMENTS[name].CONFIGS
-    assert set(configs) == set(repro.BUDGETS)
+    assert {"fast", "full"} <= set(configs) <= set(repro.BUDGETS)
     fast, full = (dataclasses.asdict(configs[b]) for b in ("fast", "full"))
     at_most(fast, full, name)
     assert fast != full, "the fast budget must be smaller somewhere"
+    if "paper" in configs:
+        at_most(full, dataclasses.asdict(configs["paper"]), f"{name} (full vs paper)")
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_the_paper_budget_is_its_own_config_or_falls_back_to_full(name):
+    configs = EXPERIMENTS[name].CONFIGS
+    assert EXPERIMENTS[name].config("paper") is configs.get("paper", configs["full"])
+
+
+def test_the_mir_paper_budget_has_the_papers_3e6_steps():
+    assert mir.CONFIGS["paper"].ppo_steps == 3_000_000 and mir.CONFIGS["paper"].td3_steps == 3_000_000
 
 
 @pytest.mark.parametrize("name", EXPERIMENTS)

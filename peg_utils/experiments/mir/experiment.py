@@ -1,13 +1,17 @@
 """MiR100 navigation experiment (Sec. 4.2, App. "MiR100 Navigation Experiment"): specs, rewards, agents.
 
-Specs (rtamt, standard robustness at t = 0, dt = 0.1 s) over signals computed from the 20-D state
-``[p, theta, v, w, lidar_1..16]`` of a demonstration and its time stamps ``t`` (s):
+Specs (rtamt, standard robustness at t = 0, dt = 0.1 s) over signals computed from a demonstration's
+20-D states ``[p, theta, v, w, lidar_1..16]``, its poses and layout, and its time stamps ``t`` (s):
 
 - phi_g ``eventually(p <= 0.2)``: reach the goal (delta = the env's goal tolerance).
 - phi_v ``always(v >= -1.0 and v <= 1.0)`` and phi_w ``always(w >= -1.5 and w <= 1.5)``: the
   MiR100's speed limits (m/s, rad/s; "the limits conform to the robot's capabilities").
-- phi_s ``always(lidar_min > 0.15)``: lidar_min = min of the 16 ranges; 0.15 m is robo-gym's
-  collision range (the paper writes x_t^i > 0, i.e. no contact; 0.15 m is what ends an episode).
+- phi_s ``always(clearance > 0)``: clearance = `env.safety_clearance` of the robot's pose, the margin
+  (m) to robo-gym's collision tests: the scanners' range to the nearest surface minus the 0.15 m
+  collision range (the minimum over all 1012 beams that robo-gym's test reads, not only the 16
+  observed ones, which can all stay above 0.15 m while the robot hits a cube), a corner's distance to
+  a cube centre minus 0.40 m, and the footprint's gap to any wall or cube. It is < 0 exactly when the
+  env reports a collision. (The paper writes x_t^i > 0 over the lidar readings, i.e. no contact.)
 - phi_t ``eventually(p <= 0.2 and t >= T_min and t <= T_max)``: "reach the goal in a reasonable
   time". The paper's ``F(T_min <= t <= T_max)`` over a plain time signal would be met by any episode
   lasting past T_min, including a time-out, so we read it as "at the goal at some t in
@@ -26,8 +30,9 @@ Agents: PPO (sb3 defaults, 4 envs) and TD3 standing in for D4PG (sb3 has no D4PG
 table where TD3 has the knob: actor/critic 256-256, lr 5e-4, batch 256, gamma 0.99, Gaussian
 exploration noise 0.3, n-step 5 returns (sb3's ``n_steps``); 5 envs play D4PG's 5 actors and one
 gradient step per vec-env step (5 transitions) its single learner. On the PeGLearn reward the env's
-reward is replaced by the learned reward of the state reached, terminal states absorbing
-(`peg_utils.rl.sb3.LearnedRewardVecEnv`, ``absorbing_gamma`` = gamma); the expert agents see the env's reward.
+reward is replaced by the learned reward of the state reached, under the terminal-state rule of
+`peg_utils.rl.sb3.LearnedRewardVecEnv` at gamma; the expert agents see the env's reward. The runs
+(agent x seed) are in `agents`.
 """
 
 from __future__ import annotations
@@ -67,6 +72,9 @@ class Config:
     max_epochs: int                 # cap on the reward MLP's epochs
     episodes: int                   # test episodes per agent
     bench_steps: int                # env steps of the speed benchmark
+    seeds: int                      # training seeds per agent (the PeGLearn reward is fitted once per seed)
+    curve_points: int = 10          # learning-curve checkpoints per run
+    curve_episodes: int = 20        # fixed test layouts per checkpoint
     eps: float = EPS
     scales: dict = field(default_factory=lambda: dict(SCALES))
     reward_hidden: tuple = REWARD_HIDDEN
@@ -76,8 +84,13 @@ class Config:
     td3: dict = field(default_factory=lambda: dict(TD3_KWARGS, action_noise=ACTION_NOISE))
 
 
-CONFIGS = {"fast": Config(ppo_steps=4_096, td3_steps=1_000, max_epochs=2, episodes=10, bench_steps=3_000),
-           "full": Config(ppo_steps=800_000, td3_steps=300_000, max_epochs=15, episodes=100, bench_steps=20_000)}
+#: ``paper``: the paper's 3e6 PPO steps; its D4PG ran "under similar training conditions", so 3e6 too.
+CONFIGS = {"fast": Config(ppo_steps=2_048, td3_steps=500, max_epochs=2, episodes=10, bench_steps=3_000, seeds=2,
+                          curve_points=2, curve_episodes=2),
+           "full": Config(ppo_steps=600_000, td3_steps=250_000, max_epochs=15, episodes=100, bench_steps=20_000,
+                          seeds=3),
+           "paper": Config(ppo_steps=3_000_000, td3_steps=3_000_000, max_epochs=15, episodes=100, bench_steps=20_000,
+                           seeds=3)}
 
 
 def config(budget: str | None = None) -> Config:
@@ -102,23 +115,27 @@ def make_specs(t_min: float, t_max: float) -> list[Spec]:
     """The five specs of the module docstring, phi_t with the limits (s)."""
     if not 0 <= t_min < t_max:
         raise ValueError(f"need 0 <= t_min < t_max, got {t_min}, {t_max}")
-    d, (vmax, wmax), safe = mir_nav.GOAL_DISTANCE, mir_nav.MAX_VEL, mir_nav.COLLISION_RANGE
+    d, (vmax, wmax) = mir_nav.GOAL_DISTANCE, mir_nav.MAX_VEL
     return [
         Spec("phi_g", f"eventually(p <= {d})", ("p",), "eventually reach the goal"),
         Spec("phi_v", f"always(v >= {-vmax} and v <= {vmax})", ("v",), "linear velocity limits"),
         Spec("phi_w", f"always(w >= {-wmax} and w <= {wmax})", ("w",), "angular velocity limits"),
-        Spec("phi_s", f"always(lidar_min > {safe})", ("lidar_min",), "always avoid obstacles"),
+        Spec("phi_s", "always(clearance > 0)", ("clearance",), "always avoid obstacles"),
         Spec("phi_t", f"eventually(p <= {d} and t >= {t_min} and t <= {t_max})", ("p", "t"),
              "reach the goal in a reasonable time"),
     ]
 
 
-def trace(states) -> dict:
-    """Signals p, v, w, lidar_min (m) and t (s) of one demonstration's (L, 20) states."""
-    s = np.asarray(states, dtype=float)
+def trace(demo) -> dict:
+    """Signals p, v, w, clearance (m) and t (s) of one demonstration (``states`` (L, 20), ``pose`` (L, 3),
+    ``obstacles`` (3, 3), as `demos.load_demos` returns them)."""
+    s, pose = np.asarray(demo["states"], dtype=float), np.asarray(demo["pose"], dtype=float)
     if s.ndim != 2 or s.shape[1] != 20:
         raise ValueError(f"states must be (L, 20), got {s.shape}")
-    return {"p": s[:, 0], "v": s[:, 2], "w": s[:, 3], "lidar_min": s[:, 4:].min(axis=1),
+    if pose.shape != (len(s), 3):
+        raise ValueError(f"pose must be ({len(s)}, 3) like the states, got {pose.shape}")
+    clearance = [mir_nav.safety_clearance(x, y, yaw, demo["obstacles"]) for x, y, yaw in pose]
+    return {"p": s[:, 0], "v": s[:, 2], "w": s[:, 3], "clearance": np.array(clearance),
             "t": np.round(np.arange(len(s)) * DT, 10)}
 
 
@@ -129,7 +146,7 @@ def demo_durations(demos) -> np.ndarray:
 
 def score_demos(demos, specs, names=None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Raw robustness Z (m, 5) of every demo and its tanh normalisation with `SCALES`."""
-    raw = score_matrix(specs, [trace(d["states"]) for d in demos], dt=DT, names=names)
+    raw = score_matrix(specs, [trace(d) for d in demos], dt=DT, names=names)
     return raw, normalize(raw, "tanh", scale=SCALES)
 
 
@@ -149,31 +166,33 @@ def peglearn_reward(demos, Z, graph: PerformanceGraph, seed: int = 0, **fit_kwar
                              seed=seed, **fit_kwargs)
 
 
-def make_venv(algo: str, reward_fn=None, seed: int = 0):
-    """Training envs: the expert reward (``reward_fn=None``) or the learned one, terminal states absorbing."""
+def make_venv(algo: str, reward_fn=None, reward_range=None, seed: int = 0):
+    """Training envs: the expert reward (``reward_fn=None``) or the learned one under the terminal-state
+    rule of `peg_utils.rl.sb3.LearnedRewardVecEnv` (``reward_range``: the demonstrated states')."""
     from stable_baselines3.common.env_util import make_vec_env
 
     from peg_utils.rl.sb3 import LearnedRewardVecEnv
 
     n_envs = {"PPO": PPO_ENVS, "TD3": TD3_ENVS}[algo]
     venv = make_vec_env(MirNavEnv, n_envs=n_envs, seed=seed)
-    return venv if reward_fn is None else LearnedRewardVecEnv(venv, reward_fn, absorbing_gamma=GAMMA)
+    return venv if reward_fn is None else LearnedRewardVecEnv(venv, reward_fn, GAMMA, reward_range)
 
 
-def train_agent(algo: str, reward_fn, timesteps: int, seed: int = 0, desc: str | None = None):
-    """Train PPO (sb3 defaults) or TD3 (module doc) on the expert (None) or a learned reward."""
+def train_agent(algo: str, reward_fn, reward_range, timesteps: int, seed: int = 0, progress: bool = True,
+                callback=None):
+    """Train PPO (sb3 defaults) or TD3 (module doc) on the expert (``reward_fn=None``) or a learned reward."""
     from peg_utils.rl.sb3 import train
 
     if algo not in ("PPO", "TD3"):
         raise ValueError(f"algo must be 'PPO' or 'TD3', got {algo!r}")
-    venv = make_venv(algo, reward_fn, seed)
+    venv = make_venv(algo, reward_fn, reward_range, seed)
     kwargs = {}
     if algo == "TD3":
         from stable_baselines3.common.noise import NormalActionNoise
 
         kwargs = {**TD3_KWARGS, "buffer_size": min(1_000_000, int(timesteps)),
                   "action_noise": NormalActionNoise(np.zeros(2), ACTION_NOISE * np.ones(2))}
-    return train(algo, venv, timesteps, seed=seed, desc=desc or f"{algo}", **kwargs)
+    return train(algo, venv, timesteps, seed=seed, desc=algo, progress=progress, callback=callback, **kwargs)
 
 
 def evaluate(policy, n_episodes: int = 100, seed: int = TEST_SEED):
@@ -226,14 +245,6 @@ def reward_maps(model, layout: dict, yaw: float = np.pi / 2, nx: int = 58, ny: i
             "extent": extent, "free": free}
 
 
-def cube_corners(x: float, y: float, yaw: float) -> np.ndarray:
-    """(4, 2) footprint corners of a cube centred at (x, y) turned by yaw."""
-    h = mir_nav.CUBE_SIZE / 2
-    c, s = np.cos(yaw), np.sin(yaw)
-    local = np.array([(h, h), (-h, h), (-h, -h), (h, -h)])
-    return np.array([x, y]) + local @ np.array([[c, s], [-s, c]])
-
-
 def draw_layout(ax, goal, obstacles, title=None):
     """The room's interior, the three cubes (red) and the goal (green disc of radius 0.2 m)."""
     from matplotlib.patches import Circle, Polygon, Rectangle
@@ -241,7 +252,7 @@ def draw_layout(ax, goal, obstacles, title=None):
     hx, hy = mir_nav.INNER_HALF
     ax.add_patch(Rectangle((-hx, -hy), 2 * hx, 2 * hy, fill=False, ec="k", lw=1.5))
     for x, y, yaw in np.asarray(obstacles):
-        ax.add_patch(Polygon(cube_corners(x, y, yaw), closed=True, fc="tab:red", ec="darkred", alpha=0.8))
+        ax.add_patch(Polygon(mir_nav.cube_corners(x, y, yaw), closed=True, fc="tab:red", ec="darkred", alpha=0.8))
     ax.add_patch(Circle(tuple(goal), mir_nav.GOAL_DISTANCE, fc="tab:green", ec="darkgreen", zorder=5))
     ax.set_xlim(-hx - 0.1, hx + 0.1)
     ax.set_ylim(-hy - 0.1, hy + 0.1)

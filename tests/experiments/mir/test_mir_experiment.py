@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from peg_utils.experiments.mir import demos as demos_mir
+from peg_utils.experiments.mir import env as mir_env
 from peg_utils.experiments.mir import experiment as me
 from peg_utils.experiments.mir.env import DT, MirNavEnv
 from peg_utils.rl.sb3 import LearnedRewardVecEnv
@@ -20,33 +21,58 @@ def states(p, v=0.3, w=0.2, lidar=1.0):
     return s
 
 
+#: Three cubes on the room's centre line; a robot at rest near the -y wall, heading +x, is clear of them.
+CUBES = np.array([[-2.0, 0.0, 0.0], [0.0, 0.0, 0.3], [2.0, 0.0, 0.0]])
+PARKED = (0.0, -3.0, 0.0)
+
+
+def demo(p, v=0.3, w=0.2, pose=None, outcome="success"):
+    """A demonstration dict (as `demos.load_demos` gives) with the robot parked at PARKED unless ``pose``."""
+    s = states(p, v, w)
+    pose = np.tile(PARKED, (len(s), 1)) if pose is None else np.asarray(pose, dtype=float)
+    return {"states": s, "pose": pose, "obstacles": CUBES, "outcome": outcome}
+
+
 SPECS = {s.name: s for s in me.make_specs(2.0, 4.0)}
 
 
-def rho(name, s):
-    return SPECS[name].robustness(me.trace(s), dt=DT)
+def rho(name, d):
+    return SPECS[name].robustness(me.trace(d), dt=DT)
 
 
 def test_goal_and_time_specs():
-    approach = states(np.linspace(3.0, 0.15, 31))  # at the goal at t = 3.0 s
+    approach = demo(np.linspace(3.0, 0.15, 31))  # at the goal at t = 3.0 s
     assert rho("phi_g", approach) == pytest.approx(0.2 - 0.15)
     assert rho("phi_t", approach) == pytest.approx(0.05)  # in [2, 4] s and 5 cm inside the tolerance
-    late = states(np.linspace(3.0, 0.15, 51))  # arrives at t = 5 s > T_max
+    late = demo(np.linspace(3.0, 0.15, 51))  # arrives at t = 5 s > T_max
     assert rho("phi_g", late) == pytest.approx(0.05)
     assert rho("phi_t", late) < 0
-    never = states(np.full(61, 1.2))  # a time-out 1 m short of the tolerance
+    never = demo(np.full(61, 1.2))  # a time-out 1 m short of the tolerance
     assert rho("phi_g", never) == pytest.approx(-1.0)
     assert rho("phi_t", never) == pytest.approx(-1.0)
 
 
 def test_speed_and_safety_specs():
-    s = states(np.full(5, 2.0), v=[0.1, 0.5, -0.4, 0.2, 0.0], w=[0.0, 0.7, -1.2, 0.3, 0.0],
-               lidar=[1.0, 0.8, 0.3, 0.12, 0.5])
-    assert rho("phi_v", s) == pytest.approx(1.0 - 0.5)
-    assert rho("phi_w", s) == pytest.approx(1.5 - 1.2)
-    assert rho("phi_s", s) == pytest.approx(0.12 - 0.15)  # min over all 16 rays and all steps
-    s[2, 7] = 0.05  # one ray of one step decides
-    assert rho("phi_s", s) == pytest.approx(0.05 - 0.15)
+    d = demo(np.full(5, 2.0), v=[0.1, 0.5, -0.4, 0.2, 0.0], w=[0.0, 0.7, -1.2, 0.3, 0.0])
+    assert rho("phi_v", d) == pytest.approx(1.0 - 0.5)
+    assert rho("phi_w", d) == pytest.approx(1.5 - 1.2)
+    parked = mir_env.safety_clearance(*PARKED, CUBES)
+    assert parked > 0 and rho("phi_s", d) == pytest.approx(parked)
+
+
+def test_phi_s_reads_the_clearance_of_the_poses_not_the_observed_beams():
+    """Driving +y towards the middle cube until a corner is ~0.39 m from its centre: robo-gym's corner
+    rule fires (the env reports a collision) while the 16 observed beams, all set to 5 m here, see nothing."""
+    ys = np.linspace(-2.0, -0.78, 13)
+    path = np.column_stack([np.full_like(ys, 0.5), ys, np.full_like(ys, np.pi / 2)])
+    d = demo(np.full(len(ys), 2.0), pose=path)
+    d["states"][:, 4:] = 5.0
+    clearance = [mir_env.safety_clearance(x, y, yaw, CUBES) for x, y, yaw in path]
+    assert rho("phi_s", d) == pytest.approx(min(clearance)) and -0.02 < min(clearance) < 0 < clearance[0]
+    env = MirNavEnv()
+    env.reset(options={"start_pose": tuple(path[-1]), "goal": (0.0, 3.0), "obstacles": CUBES})
+    assert env.collided()
+    env.close()
 
 
 def test_time_limits_and_bad_input():
@@ -58,20 +84,32 @@ def test_time_limits_and_bad_input():
     with pytest.raises(ValueError, match="t_min"):
         me.make_specs(5.0, 3.0)
     with pytest.raises(ValueError, match=r"\(L, 20\)"):
-        me.trace(np.zeros((4, 19)))
+        me.trace({"states": np.zeros((4, 19)), "pose": np.zeros((4, 3)), "obstacles": CUBES})
+    with pytest.raises(ValueError, match="pose"):
+        me.trace({"states": np.zeros((4, 20)), "pose": np.zeros((3, 3)), "obstacles": CUBES})
     with pytest.raises(ValueError, match="algo"):
-        me.train_agent("SAC", None, 10)
+        me.train_agent("SAC", None, None, 10)
 
 
 def test_score_demos_normalises_with_the_spec_scales():
-    demos = [{"states": states(np.linspace(3.0, 0.15, 31)), "outcome": "success"},
-             {"states": states(np.full(61, 1.2), lidar=0.1), "outcome": "max_steps_exceeded"}]
+    ys = np.linspace(-2.0, -0.78, 61)
+    crash = np.column_stack([np.full_like(ys, 0.5), ys, np.full_like(ys, np.pi / 2)])
+    demos = [demo(np.linspace(3.0, 0.15, 31)), demo(np.full(61, 1.2), pose=crash, outcome="collision")]
     raw, Z = me.score_demos(demos, list(SPECS.values()))
     assert list(raw.columns) == list(me.SPEC_NAMES)
     expected = np.tanh(raw.to_numpy() / np.array([me.SCALES[c] for c in raw.columns]))
     np.testing.assert_allclose(Z.to_numpy(), expected)
     assert (Z.loc[0] > 0).all() and Z.loc[1, "phi_s"] < 0
     assert me.demo_durations(demos).tolist() == [pytest.approx(3.0)]
+
+
+def test_no_committed_collision_demonstration_is_rated_safe():
+    """phi_s < 0 on every demonstration that ended in a collision, > 0 on every other one."""
+    demos = demos_mir.load_demos()
+    raw, _ = me.score_demos(demos, me.make_specs(*me.time_limits(me.demo_durations(demos))))
+    collided = np.array([d["outcome"] == "collision" for d in demos])
+    assert collided.sum() == 12
+    assert (raw["phi_s"].to_numpy()[collided] < 0).all() and (raw["phi_s"].to_numpy()[~collided] > 0).all()
 
 
 def test_learned_reward_venv_batches_and_uses_terminal_observations():
@@ -83,8 +121,8 @@ def test_learned_reward_venv_batches_and_uses_terminal_observations():
         calls.append(np.array(X))
         return X[:, 0].astype(float)  # the goal distance of the state reached
 
-    venv = LearnedRewardVecEnv(make_vec_env(lambda: MirNavEnv(max_steps=3), n_envs=2, seed=7), reward_fn,
-                               absorbing_gamma=0.99)
+    venv = LearnedRewardVecEnv(make_vec_env(lambda: MirNavEnv(max_steps=3), n_envs=2, seed=7), reward_fn, 0.99,
+                               (-100.0, 100.0))
     venv.reset()
     for _step in range(3):
         obs, rewards, dones, infos = venv.step(np.zeros((2, 2), dtype=np.float32))
@@ -100,9 +138,9 @@ def test_learned_reward_venv_batches_and_uses_terminal_observations():
 
 def test_make_venv_wraps_the_learned_reward_only():
     fn = lambda X: np.zeros(len(X))  # noqa: E731
-    venv = me.make_venv("TD3", fn)
+    venv = me.make_venv("TD3", fn, (-1.0, 1.0))
     assert isinstance(venv, LearnedRewardVecEnv) and venv.num_envs == me.TD3_ENVS
-    assert venv.absorbing_gamma == me.GAMMA
+    assert venv.gamma == me.GAMMA and venv.reward_range == (-1.0, 1.0)
     venv.close()
     plain = me.make_venv("PPO")
     assert not isinstance(plain, LearnedRewardVecEnv) and plain.num_envs == me.PPO_ENVS
