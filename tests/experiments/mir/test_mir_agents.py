@@ -1,0 +1,77 @@
+"""Notebook 03's run plan, summaries over seeds and the comparisons and budget rule of its report."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from peg_utils.experiments.mir import agents as ma
+from peg_utils.experiments.mir import experiment as me
+from peg_utils.experiments.mir import report as mr
+from peg_utils.rl.sb3 import success_interval
+
+
+def test_plan_has_every_agent_and_seed_longest_first():
+    cfg = me.config("full")
+    jobs = ma.plan(cfg)
+    assert len(jobs) == 4 * cfg.seeds and {(a, k) for a, k, _, _ in jobs} == set(ma.AGENTS)
+    assert [j[0] for j in jobs[: 2 * cfg.seeds]] == ["TD3"] * (2 * cfg.seeds)  # 250k TD3 steps cost more than 600k PPO
+    assert all(j[3] is cfg for j in jobs)
+
+
+def fake_run(algo, kind, seed, rate, curve):
+    return ma.AgentRun(algo, kind, seed, 100, success_interval(round(rate * 10), 10), curve, 1.0)
+
+
+def test_summary_and_curves_group_runs_by_agent():
+    runs = [fake_run("PPO", "expert", s, r, [(50, r / 2), (100, r)]) for s, r in enumerate([0.6, 0.8])]
+    runs += [fake_run("TD3", "peglearn", 0, 0.9, [(50, 0.5), (100, 0.9)])]
+    summary = ma.success_summary(runs)
+    assert list(summary.index) == ["PPO_expert", "TD3_peglearn"]
+    assert summary.loc["PPO_expert", "success"] == pytest.approx(0.7) and summary.loc["PPO_expert", "n_seeds"] == 2
+    steps, rates = ma.curves(runs)["PPO_expert"]
+    assert steps.tolist() == [50, 100] and rates.tolist() == [[0.3, 0.6], [0.4, 0.8]]
+    with pytest.raises(ValueError, match="unknown agent"):
+        ma.run_agent(("SAC", "expert", 0, me.config("fast")))
+
+
+def test_difference_is_the_welch_interval():
+    a, b = [0.8, 0.7, 0.9], [0.6, 0.65, 0.8]
+    diff, (lo, hi) = mr.difference(a, b)
+    ref = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
+    assert diff == pytest.approx(np.mean(a) - np.mean(b)) and (lo, hi) == pytest.approx((ref.low, ref.high))
+    assert mr.difference([0.5, 0.5], [0.4, 0.4]) == (pytest.approx(0.1), [pytest.approx(0.1)] * 2)
+
+
+def test_comparisons_check_the_papers_difference_against_ours():
+    summary = pd.DataFrame({"per_seed": [[0.8, 0.82, 0.84], [0.8, 0.78, 0.79], [0.9, 0.95, 0.92], [0.5, 0.55, 0.6]]},
+                           index=["PPO_expert", "PPO_peglearn", "TD3_expert", "TD3_peglearn"])
+    comp = mr.comparisons(summary)
+    assert comp.loc["PPO", "paper_diff"] == pytest.approx(-0.02) and comp.loc["PPO", "paper_diff_inside_ours"]
+    assert not comp.loc["TD3", "paper_diff_inside_ours"]  # ours is about -0.37
+
+
+def test_budget_rule_flags_a_curve_still_rising():
+    steps = np.arange(1, 11) * 100
+    flat = np.array([[0.1, 0.3, 0.5, 0.6, 0.7, 0.72, 0.73, 0.74, 0.73, 0.74]])
+    rising = np.array([np.linspace(0.0, 0.9, 10)])
+    out = mr.budget_verdicts({"a": (steps, flat), "b": (steps, rising)})
+    assert out.loc["a", "plateaued"] and not out.loc["b", "plateaued"]
+    assert out.loc["b", "success_at_end"] == pytest.approx(0.9)
+    assert out.loc["a", "success_at_half"] == pytest.approx(0.7)
+
+
+def test_constant_specs_and_their_effect_on_the_ranking():
+    rng = np.random.default_rng(0)
+    Z = pd.DataFrame({"g": rng.uniform(-1, 1, 12), "v": np.full(12, 0.76), "s": rng.uniform(-1, 1, 12)})
+    assert mr.constant_specs(Z) == ["v"]
+    out = mr.ranking_without(Z, ["v"], eps=0.1)
+    assert set(out["weights_without"]) == {"g", "s"} and -1 <= out["rank_corr"] <= 1
+
+
+def test_improvement_over_demos_shifts_mean_and_interval():
+    summary = pd.DataFrame({"success": [0.8, 0.9], "ci_lo": [0.7, 0.85], "ci_hi": [0.9, 0.95]},
+                           index=["PPO_peglearn", "TD3_peglearn"])
+    out = mr.improvement_over_demos(summary, 0.5)
+    assert out.loc["ppo", "paper"] == pytest.approx(0.29) and out.loc["offpolicy", "paper"] == pytest.approx(0.40)
+    assert out.loc["ppo", "ours"] == pytest.approx(0.3) and out.loc["offpolicy", "ci_lo"] == pytest.approx(0.35)
