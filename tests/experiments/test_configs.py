@@ -67,5 +67,5 @@ def test_metrics_record_the_resolved_config(tmp_path, monkeypatch):
     path = repro.write_metrics("02_x", [{"key": "k", "label": "K", "paper": None, "reproduced": 1, "unit": ""}],
                                config=cfg)
     recorded = json.loads(path.read_text())["config"]
-    assert recorded["timesteps"] == 300_000 and recorded["reward_hidden"] == [200, 200]
+    assert recorded["timesteps"] == car2d.CONFIGS["full"].timesteps and recorded["reward_hidden"] == [200, 200]
     assert recorded["ppo"]["gamma"] == 0.99 and recorded["eps"] == car2d.EPS

@@ -50,6 +50,20 @@ def draw_paths(ax, paths, lw=0.8):
     return ax
 
 
+def draw_reward_along_paths(ax, runs, dag: str, title: str):
+    """The clipped learned reward R(s_t) each kept path of ``dag``'s runs was paid, against time, coloured
+    by how the path ended; the dashed line is the best demonstrated reward hi, the goal's value per step."""
+    for run in (r for r in runs if r.dag == dag):
+        for path in run.paths:
+            r = np.clip(run.reward(path[list(car2d.STATE_NAMES)].to_numpy(dtype=np.float32)), *run.reward_range)
+            ax.plot(np.arange(len(r)) * car2d.DT, r, color=EVENT_COLORS[path.attrs["event"]], lw=0.7, alpha=0.7)
+        ax.axhline(run.reward_range[1], color="k", ls="--", lw=0.8)
+    ax.set_xlabel("time in the episode (s)")
+    ax.set_ylabel("R(s_t), clipped")
+    ax.set_title(title, fontsize=10)
+    return ax
+
+
 def event_legend(ax, **kwargs):
     from matplotlib.lines import Line2D
 
@@ -155,8 +169,13 @@ def diagnosis_text(summary: pd.DataFrame, finals: pd.DataFrame, profiles: dict, 
                 else "along every good demonstration the reward is highest at the goal "
                 f"({prof.R_at_goal.mean():.2f} mean)")
         status = "reaches" if row.success >= target else "falls short of"
+        reading = ("the goal is worth more than where the paths end, so the reward does not pay for stopping short: "
+                   "where the policy fails, PPO did not find the goal (exploration or optimisation); the reward did "
+                   "not lead it away" if f.value_staying_there < f.value_of_the_goal else
+                   "staying where the paths end pays at least as much as the goal: the reward itself leads the agent "
+                   "away from it")
         lines.append(f"- **{LABELS[dag]}** ({status} the {target:.1f} target, mean {row.success:.2f}): the kept paths "
                      f"ended {how}. At their final states the clipped reward averages {f.R_final_mean:.2f}: staying "
-                     f"there for ever is worth {f.value_staying_there:.0f}, the goal {f.value_of_the_goal:.0f}. "
-                     f"{peak[0].upper() + peak[1:]}.")
+                     f"there for ever is worth {f.value_staying_there:.0f}, the goal {f.value_of_the_goal:.0f}; "
+                     f"{reading}. {peak[0].upper() + peak[1:]}.")
     return "\n".join(lines)
