@@ -15,9 +15,10 @@ re-scores the same 8 demonstrations on a grid of those choices and learns the DA
 * ``demos``: all 8 demonstrations, or the 6 good ones only (the two bad ones fail phi1 by 6.7 and
   13.6 units while keeping phi2 or phi3, which alone can rank phi2 and phi3 above phi1).
 
-Each cell reports the learned DAG's edges, its edge comparison with the paper's figure, whether it
-orders the specs as the user DAG does (equal transitive closures) and whether phi1 is above every
-other spec, as the paper's figure has it.
+Each cell reports the learned DAG's edges, its edge comparison with the paper's figure (``matched``,
+``reversed``, ``missing``, ``extra``) and with the user DAG (``user_*``), whether it orders the specs as
+the user DAG does (equal transitive closures) and whether phi1 is above every other spec, as the
+paper's figure has it.
 """
 
 from __future__ import annotations
@@ -85,10 +86,11 @@ def grid(demos, demo_sets=DEMO_SETS, deltas=DELTAS, t_fasts=T_FASTS, scales=SCAL
             Z = normalised(raw, scale)
             for eps in epsilons:
                 g = learn_graph(Z, eps=eps)
-                c = compare_edges(g, ce.PAPER_GRAPH)
+                vs_paper, vs_user = compare_edges(g, ce.PAPER_GRAPH), compare_edges(g, ce.USER_GRAPH)
                 cell = {"demos": demo_set, "delta": delta, "t_fast": t_fast, "scale": scale, "eps": eps}
                 rows.append({**cell, "edges": " ".join(f"{u}>{v}" for u, v, _ in g.edges()),
-                             **{k: c[k] for k in ("matched", "reversed", "missing", "extra")},
+                             **{k: vs_paper[k] for k in ("matched", "reversed", "missing", "extra")},
+                             **{f"user_{k}": vs_user[k] for k in ("matched", "reversed", "missing", "extra")},
                              "same_order_as_user_dag": same_ordering(g, ce.USER_GRAPH),
                              "same_order_as_paper": same_ordering(g, ce.PAPER_GRAPH),
                              "phi1_on_top": phi1_on_top(g), "main": cell == MAIN})
@@ -97,11 +99,13 @@ def grid(demos, demo_sets=DEMO_SETS, deltas=DELTAS, t_fasts=T_FASTS, scales=SCAL
 
 def overview(table: pd.DataFrame) -> pd.DataFrame:
     """Per (demos, delta, t_fast, scale): at how many of the eps values the DAG has the paper's edges,
-    orders the specs as the user DAG, and has phi1 on top; and its most matched edges."""
+    orders the specs as the user DAG, and has phi1 on top; and its most edges matched with the paper's (of 5)
+    and with the user DAG's (of 3)."""
     keys = ["demos", "delta", "t_fast", "scale"]
     out = table.assign(paper_dag=(table.matched == 5) & (table.extra == 0)).groupby(keys).agg(
         paper_dag=("paper_dag", "sum"), user_order=("same_order_as_user_dag", "sum"),
-        phi1_on_top=("phi1_on_top", "sum"), best_match=("matched", "max"), cells=("eps", "size"))
+        phi1_on_top=("phi1_on_top", "sum"), best_match=("matched", "max"), best_user_match=("user_matched", "max"),
+        cells=("eps", "size"))
     return out.reset_index()
 
 
