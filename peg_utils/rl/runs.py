@@ -16,7 +16,7 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 import pandas as pd
@@ -91,3 +91,24 @@ def seed_summary(rates: dict) -> pd.DataFrame:
         rows.append({"group": group, "success": mean, "ci_lo": ci[0], "ci_hi": ci[1], "n_seeds": len(values),
                      "per_seed": [round(float(v), 3) for v in values]})
     return pd.DataFrame(rows).set_index("group")
+
+
+def group_runs(runs: Iterable, key: Callable, order: Sequence = ()) -> dict[str, list]:
+    """Runs (objects with ``seed``, ``success`` and ``curve``) grouped by ``key(run)``: groups in ``order``,
+    then in order of first appearance, empty ones dropped; each group sorted by seed."""
+    groups = {group: [] for group in order}
+    for run in runs:
+        groups.setdefault(key(run), []).append(run)
+    return {group: sorted(members, key=lambda r: r.seed) for group, members in groups.items() if members}
+
+
+def success_over_seeds(groups: dict[str, list]) -> pd.DataFrame:
+    """`seed_summary` of each group's per-seed success rates (`group_runs`)."""
+    return seed_summary({group: [r.success.rate for r in members] for group, members in groups.items()})
+
+
+def curve_arrays(groups: dict[str, list]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per group: the learning curve's env steps (P,), taken from its first run, and the success rates
+    (seeds, P) of all its runs (each run's ``curve`` is a list of (steps, rate))."""
+    return {group: (np.array([s for s, _ in members[0].curve]), np.array([[v for _, v in r.curve] for r in members]))
+            for group, members in groups.items()}

@@ -60,3 +60,17 @@ def test_seed_summary_gives_each_group_its_mean_and_interval_over_seeds():
     assert out.loc["a", "success"] == pytest.approx(0.8) and out.loc["a", "n_seeds"] == 3
     assert [out.loc["a", "ci_lo"], out.loc["a", "ci_hi"]] == pytest.approx(mean_ci([0.7, 0.8, 0.9])[1])
     assert out.loc["b", "ci_lo"] == out.loc["b", "ci_hi"] == 0.5 and out.loc["a", "per_seed"] == [0.7, 0.8, 0.9]
+
+
+def test_group_runs_orders_groups_and_sorts_each_by_seed():
+    from types import SimpleNamespace as Run
+
+    from peg_utils.rl.runs import curve_arrays, group_runs, success_over_seeds
+
+    runs = [Run(name=n, seed=s, success=Run(rate=r), curve=[(10, r / 2), (20, r)])
+            for n, s, r in (("b", 1, 0.4), ("a", 0, 0.9), ("b", 0, 0.6))]
+    groups = group_runs(runs, lambda r: r.name, order=("a", "missing"))
+    assert list(groups) == ["a", "b"] and [r.seed for r in groups["b"]] == [0, 1]
+    assert success_over_seeds(groups).loc["b", "per_seed"] == [0.6, 0.4]
+    steps, rates = curve_arrays(groups)["b"]
+    assert steps.tolist() == [10, 20] and rates.tolist() == [[0.3, 0.6], [0.2, 0.4]]

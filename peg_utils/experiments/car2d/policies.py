@@ -18,7 +18,7 @@ import pandas as pd
 
 from peg_utils.peglearn import PerformanceGraph, learn_graph
 from peg_utils.rewards import RewardModel
-from peg_utils.rl.runs import seed_summary
+from peg_utils.rl.runs import curve_arrays, group_runs, success_over_seeds
 from peg_utils.rl.sb3 import SuccessRate
 
 from . import demos as car2d_demos
@@ -45,6 +45,16 @@ class PolicyRun:
     curve: list[tuple[int, float]]
     paths: list[pd.DataFrame]
     train_seconds: float
+
+    def paid(self, frame: pd.DataFrame) -> np.ndarray:
+        """What this run's agent is paid in each state (row) of a path or demonstration (`paid_reward`)."""
+        return paid_reward(self.reward, self.reward_range, frame)
+
+
+def paid_reward(model, reward_range: tuple[float, float], frame: pd.DataFrame) -> np.ndarray:
+    """The learned reward of each state (row) of ``frame`` clipped to ``reward_range``: a step's pay under
+    the terminal-state rule."""
+    return np.clip(model(frame[list(car2d.STATE_NAMES)].to_numpy(dtype=np.float32)), *reward_range)
 
 
 def dag_graph(dag: str, Z, eps: float = ce.EPS) -> PerformanceGraph:
@@ -101,16 +111,9 @@ def runs_table(runs: list[PolicyRun]) -> pd.DataFrame:
 
 def success_summary(runs: list[PolicyRun]) -> pd.DataFrame:
     """Per DAG: mean success over seeds and its 95% t-interval over seeds (`rl.runs.seed_summary`)."""
-    rates = {}
-    for run in runs:
-        rates.setdefault(run.dag, []).append(run.success.rate)
-    return seed_summary(rates)
+    return success_over_seeds(group_runs(runs, lambda r: r.dag))
 
 
 def curves(runs: list[PolicyRun]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per DAG: the checkpoints' env steps (P,) and the success rates (seeds, P) of its runs."""
-    out = {}
-    for dag in dict.fromkeys(r.dag for r in runs):
-        mine = [r for r in runs if r.dag == dag]
-        out[dag] = (np.array([s for s, _ in mine[0].curve]), np.array([[v for _, v in r.curve] for r in mine]))
-    return out
+    return curve_arrays(group_runs(runs, lambda r: r.dag))

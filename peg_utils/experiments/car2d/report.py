@@ -8,9 +8,11 @@ import numpy as np
 import pandas as pd
 
 from peg_utils.plotting import reward_heatmap
+from peg_utils.rl.runs import group_runs
 
 from . import env as car2d
 from . import experiment as ce
+from .policies import paid_reward
 
 #: One colour per DAG in every figure of the notebook.
 COLORS = {"peglearn": "tab:blue", "manual": "tab:orange"}
@@ -55,7 +57,7 @@ def draw_reward_along_paths(ax, runs, dag: str, title: str):
     by how the path ended; the dashed line is the best demonstrated reward hi, the goal's value per step."""
     for run in (r for r in runs if r.dag == dag):
         for path in run.paths:
-            r = np.clip(run.reward(path[list(car2d.STATE_NAMES)].to_numpy(dtype=np.float32)), *run.reward_range)
+            r = run.paid(path)
             ax.plot(np.arange(len(r)) * car2d.DT, r, color=EVENT_COLORS[path.attrs["event"]], lw=0.7, alpha=0.7)
         ax.axhline(run.reward_range[1], color="k", ls="--", lw=0.8)
     ax.set_xlabel("time in the episode (s)")
@@ -79,7 +81,7 @@ def reward_along_demos(model, demos, reward_range) -> pd.DataFrame:
     for d in demos:
         if d.attrs["label"] != "good":
             continue
-        r = np.clip(model(d[list(car2d.STATE_NAMES)].to_numpy(dtype=np.float32)), *reward_range)
+        r = paid_reward(model, reward_range, d)
         k = int(np.argmax(r))
         rows.append({"demo": d.attrs["name"], "R_at_goal": round(float(r[-1]), 3), "R_peak": round(float(r[k]), 3),
                      "peak_t_s": round(float(d["t"].iloc[k]), 1), "peak_d_goal": round(float(d["d_goal"].iloc[k]), 2),
@@ -91,11 +93,9 @@ def final_states(runs, gamma: float = ce.PPO_KWARGS["gamma"]) -> pd.DataFrame:
     """Per DAG, over every seed's kept paths: how they ended, the mean clipped reward at their final states,
     and the value of staying there for ever vs the value of the goal, hi / (1 - gamma)."""
     rows = []
-    for dag in dict.fromkeys(r.dag for r in runs):
-        mine = [r for r in runs if r.dag == dag]
+    for dag, mine in group_runs(runs, lambda r: r.dag).items():
         events = pd.Series([p.attrs["event"] for r in mine for p in r.paths]).value_counts()
-        final = np.mean([np.clip(r.reward(np.array([p[list(car2d.STATE_NAMES)].to_numpy(np.float32)[-1]])),
-                                 *r.reward_range)[0] for r in mine for p in r.paths])
+        final = np.mean([r.paid(p.iloc[[-1]])[0] for r in mine for p in r.paths])
         hi = np.mean([r.reward_range[1] for r in mine])
         rows.append({"dag": dag, **{f"ended_{e}": int(events.get(e, 0)) for e in EVENT_COLORS},
                      "R_final_mean": round(float(final), 3),

@@ -17,12 +17,13 @@ import numpy as np
 import pandas as pd
 
 from peg_utils.rewards import RewardModel
-from peg_utils.rl.runs import seed_summary
+from peg_utils.rl.runs import curve_arrays, group_runs, success_over_seeds
 from peg_utils.rl.sb3 import SuccessRate
 
 from . import experiment as me
 
 AGENTS = (("PPO", "expert"), ("PPO", "peglearn"), ("TD3", "expert"), ("TD3", "peglearn"))
+AGENT_KEYS = tuple(f"{algo}_{kind}" for algo, kind in AGENTS)
 #: Learning-curve layouts: seeds CURVE_SEED .. + curve_episodes - 1 (test layouts start at TEST_SEED).
 CURVE_SEED = 60_000
 
@@ -107,21 +108,10 @@ def runs_table(runs: list[AgentRun]) -> pd.DataFrame:
 
 
 def success_summary(runs: list[AgentRun]) -> pd.DataFrame:
-    """Per agent: mean success over seeds and its 95% t-interval over seeds (`rl.runs.seed_summary`)."""
-    rates = {}
-    for algo, kind in AGENTS:
-        mine = [r.success.rate for r in runs if (r.algo, r.reward_kind) == (algo, kind)]
-        if mine:
-            rates[f"{algo}_{kind}"] = mine
-    return seed_summary(rates)
+    """Per agent (in `AGENTS` order): mean success over seeds and its 95% t-interval over seeds."""
+    return success_over_seeds(group_runs(runs, lambda r: r.agent, AGENT_KEYS))
 
 
 def curves(runs: list[AgentRun]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per agent: the checkpoints' env steps (P,) and the success rates (seeds, P)."""
-    out = {}
-    for algo, kind in AGENTS:
-        mine = sorted((r for r in runs if (r.algo, r.reward_kind) == (algo, kind)), key=lambda r: r.seed)
-        if mine:
-            out[f"{algo}_{kind}"] = (np.array([s for s, _ in mine[0].curve]),
-                                     np.array([[v for _, v in r.curve] for r in mine]))
-    return out
+    return curve_arrays(group_runs(runs, lambda r: r.agent, AGENT_KEYS))

@@ -80,6 +80,7 @@ P_MAX = math.hypot(2 * INNER_HALF[0], 2 * INNER_HALF[1])  # m, the longest dista
 
 # (x, y, yaw, first kept beam, kept beams) of the front and back scanners in the robot frame.
 SCANNERS = ((0.4288, 0.2358, math.pi / 4, 30, 501), (-0.3548, -0.2352, -3 * math.pi / 4, 10, 511))
+_SCANNER_XY = tuple(scanner[:2] for scanner in SCANNERS)
 BEAMS_PER_SCAN, SCAN_FOV = 541, 1.5 * math.pi
 _HALF_DIAG = math.hypot(ROBOT_SIZE[0], ROBOT_SIZE[1]) / 2
 _CUBE_HALF_DIAG = CUBE_SIZE / math.sqrt(2)
@@ -110,11 +111,16 @@ def ramp(v0: float, command: float, max_acc: float, dt: float = DT) -> tuple[flo
     return command, 0.5 * (v0 + command) * t_reach + command * (dt - t_reach)
 
 
+def to_room(x: float, y: float, yaw: float, local) -> list[tuple[float, float]]:
+    """Points (u, v) of a body frame at (x, y) turned by yaw, in the room frame."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return [(x + c * u - s * v, y + s * u + c * v) for u, v in local]
+
+
 def box_corners(x: float, y: float, yaw: float) -> list[tuple[float, float]]:
     """World corners of the robot box centred at (x, y) with heading yaw (``mir100_utils`` order)."""
     dx, dy = ROBOT_SIZE[0] / 2, ROBOT_SIZE[1] / 2
-    c, s = math.cos(yaw), math.sin(yaw)
-    return [(x + c * u - s * v, y + s * u + c * v) for u, v in ((dx, -dy), (dx, dy), (-dx, dy), (-dx, -dy))]
+    return to_room(x, y, yaw, ((dx, -dy), (dx, dy), (-dx, dy), (-dx, -dy)))
 
 
 def wall_distance(px: float, py: float) -> float:
@@ -138,9 +144,7 @@ def cube_distance(px: float, py: float, cx: float, cy: float, yaw: float) -> flo
 def cube_corners(x: float, y: float, yaw: float) -> np.ndarray:
     """(4, 2) footprint corners of a cube centred at (x, y) turned by yaw."""
     h = CUBE_SIZE / 2
-    c, s = np.cos(yaw), np.sin(yaw)
-    local = np.array([(h, h), (-h, h), (-h, -h), (h, -h)])
-    return np.array([x, y]) + local @ np.array([[c, s], [-s, c]])
+    return np.array(to_room(x, y, yaw, ((h, h), (-h, h), (-h, -h), (h, -h))))
 
 
 def safety_clearance(x: float, y: float, yaw: float, obstacles) -> float:
@@ -149,18 +153,15 @@ def safety_clearance(x: float, y: float, yaw: float, obstacles) -> float:
     The minimum of (ii) the scanners' range to the nearest surface (all 1012 beams) minus COLLISION_RANGE,
     (iii) a corner's distance to a cube centre minus SAFETY_RADIUS, (i) the footprint's gap to the walls
     and cubes. ``obstacles`` is (3, 3): cube x, y, yaw."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    scanners = [(x + c * u - s * v, y + s * u + c * v) for u, v, *_ in SCANNERS]
-    corners = box_corners(x, y, yaw)
+    scanners, corners = to_room(x, y, yaw, _SCANNER_XY), box_corners(x, y, yaw)
     margins = [min(wall_distance(px, py) for px, py in scanners) - COLLISION_RANGE,
                min(wall_distance(px, py) for px, py in corners)]
-    half = (ROBOT_SIZE[0] / 2, ROBOT_SIZE[1] / 2)
     for cx, cy, cyaw in np.asarray(obstacles, dtype=float):
         margins.append(min(cube_distance(px, py, cx, cy, cyaw) for px, py in scanners) - COLLISION_RANGE)
         margins.append(min(math.hypot(px - cx, py - cy) for px, py in corners) - SAFETY_RADIUS)
         # two disjoint convex boxes are closest at a corner of one of them (neither box can span the other)
         margins.append(min(min(cube_distance(px, py, cx, cy, cyaw) for px, py in corners),
-                           min(_rectangle_distance(px, py, x, y, yaw, *half)
+                           min(_rectangle_distance(px, py, x, y, yaw, ROBOT_SIZE[0] / 2, ROBOT_SIZE[1] / 2)
                                for px, py in cube_corners(cx, cy, cyaw))))
     return float(min(margins))
 
@@ -329,8 +330,7 @@ class MirNavEnv(gym.Env):
     def collided(self) -> bool:
         """robo-gym's collision tests (i)-(iii) of the module doc at the current pose."""
         x, y, yaw = self.pose
-        c, s = math.cos(yaw), math.sin(yaw)
-        scanners = [(x + c * u - s * v, y + s * u + c * v) for u, v, *_ in SCANNERS]
+        scanners = to_room(x, y, yaw, _SCANNER_XY)
         if min(wall_distance(px, py) for px, py in scanners) < COLLISION_RANGE:
             return True
         for cx, cy, cyaw in self._cube_poses:

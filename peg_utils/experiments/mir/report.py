@@ -39,16 +39,13 @@ def ranking_without(Z: pd.DataFrame, drop: list[str], eps: float) -> dict:
 
 
 def difference(a, b) -> tuple[float, list[float]]:
-    """mean(a) - mean(b) over independent seeds and its 95% Welch t-interval."""
+    """mean(a) - mean(b) over independent seeds and its 95% Welch t-interval (a point when both have no spread)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     diff = float(a.mean() - b.mean())
-    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
-    se = float(np.sqrt(va + vb))
-    if se == 0:
+    if a.var() == 0 and b.var() == 0:
         return diff, [diff, diff]
-    dof = (va + vb) ** 2 / (va ** 2 / (a.size - 1) + vb ** 2 / (b.size - 1))
-    half = float(stats.t.ppf(0.975, dof) * se)
-    return diff, [diff - half, diff + half]
+    ci = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
+    return diff, [float(ci.low), float(ci.high)]
 
 
 def comparisons(summary: pd.DataFrame) -> pd.DataFrame:
