@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "peg_utils"
-CORE = {"peglearn", "analysis", "stl", "rewards", "baselines", "plotting", "rl"}
+CORE = {"peglearn", "analysis", "stl", "rewards", "baselines", "plotting", "progress", "rl"}
 ENTRY_POINTS = {"repro", "cli", "bench", "demos"}
 DISPATCHERS = {"bench", "demos"}
 MAX_TOP_LEVEL_MODULES = 10
@@ -88,7 +88,8 @@ def test_the_package_follows_the_dependency_rule():
     ("stl.py", "from peg_utils import repro", "no experiment or entry point"),
     ("experiments/grid/experiment.py", "from peg_utils.experiments.car2d import env", "no other experiment"),
     ("experiments/mir/demos.py", "from ..car2d.env import Car", "no other experiment"),
-    ("repro.py", "from .experiments.jigsaws import data", "import no experiment"),
+    ("repro/__init__.py", "from ..experiments.jigsaws import data", "import no experiment"),
+    ("repro/claims.py", "from ..experiments.jigsaws import data", "import no experiment"),
 ])
 def test_a_forbidden_import_is_reported(tmp_path, module, line, rule):
     """The checker itself can fail: a copy of the package with one forbidden import is caught."""

@@ -63,11 +63,13 @@ def test_write_metrics_and_summary(results, monkeypatch):
     assert doc["notebook"] == "01_x" and doc["budget"] == "fast" and doc["runtime_s"] == 12.3
     assert doc["rows"][0]["reproduced"] == 0.79
     assert not list(path.parent.glob(".*tmp"))  # the temp file was renamed away
-    md, csv = repro.build_summary()
+    md, csv, claims = repro.build_summary()
     text = md.read_text()
-    assert "| 01_x | A (`a`) | 0.8 | 0.79 | -0.01 | matches |" in text
+    assert "| 01_x | A (`a`) | 0.8 | 0.79 | -0.01 | no interval |" in text
     assert "| 01_x | C (`c`) | 10 | 20 | 10 | differs |" in text
-    assert csv.read_text().splitlines()[0] == "notebook,key,label,paper,reproduced,difference,verdict"
+    header = "notebook,key,kind,label,paper,reproduced,ci95_lo,ci95_hi,difference,verdict"
+    assert csv.read_text().splitlines()[0] == header
+    assert claims.name == "claims.md" and "not run" in claims.read_text()  # no paper metrics here
 
 
 def test_write_metrics_rejects_bad_rows(results):
@@ -78,24 +80,32 @@ def test_write_metrics_rejects_bad_rows(results):
         repro.write_metrics("01_x", [row, row])
 
 
-def test_verdict_tolerances():
-    assert repro.verdict(0.80, 0.81) == "matches"
-    assert repro.verdict(0.80, 0.75) == "close"
-    assert repro.verdict(0.80, 0.50) == "differs"
-    assert repro.verdict(None, 0.5) == ""
+def test_verdict_follows_the_interval_rule():
+    """The paper's value inside an informative interval is consistent, inside a wide one inconclusive,
+    outside differs; counts must be equal; a value without an interval gets no verdict."""
+    v = repro.verdict
+    assert v(0.80, 0.81, ci95=[0.65, 0.98], unit="fraction") == "consistent"
+    assert v(0.81, 0.64, ci95=[0.35, 0.92], unit="fraction") == "inconclusive"  # half-width 0.29 > 0.2
+    assert v(0.80, 0.91, ci95=[0.83, 1.0], unit="fraction") == "differs"
+    assert v(58, 57, ci95=[49.0, 56.0]) == "differs" and v(15, 15, ci95=[12.0, 15.0]) == "equal"
+    assert v(15, 14, ci95=[11.0, 15.0]) == "differs"  # a count is reproduced only when equal
+    assert v(10.0, 11.0, ci95=[8.0, 12.0]) == "consistent" and v(10.0, 11.0, ci95=[5.0, 16.0]) == "inconclusive"
+    assert v(0.72, 0.80) == "no interval"  # no float-rounding tolerance decides anything
+    assert v(None, 0.5) == "" and v(0.5, 0.5, kind="setup") == "" and v(146, 146, kind="simulated") == ""
 
 
-def test_verdict_bounds():
-    assert repro.verdict(30.0, 4.2, "upper") == "matches"
-    assert repro.verdict(30.0, 31.0, "upper") == "differs"
-    assert repro.verdict(0.5, 0.7, "lower") == "matches"
+def test_verdict_bounds_use_the_far_end_of_the_interval():
+    assert repro.verdict(30.0, 4.2, "upper") == "bound met"
+    assert repro.verdict(30.0, 31.0, "upper") == "bound missed"
+    assert repro.verdict(30.0, 25.0, "upper", ci95=[20.0, 33.0]) == "bound missed"
+    assert repro.verdict(0.5, 0.7, "lower") == "bound met"
 
 
 def test_summary_marks_bounds(results):
     repro.write_metrics("02_y", [{"key": "t", "label": "time", "paper": 30.0, "reproduced": 4.0,
                                   "unit": "s", "bound": "upper"}])
-    md, _ = repro.build_summary()
-    assert "| 02_y | time (`t`) | < 30 | 4 | -26 | matches |" in md.read_text()
+    md, _, _ = repro.build_summary()
+    assert "| 02_y | time (`t`) | < 30 | 4 | -26 | bound met |" in md.read_text()
     with pytest.raises(ValueError, match="bound"):
         repro.write_metrics("02_y", [{"key": "t", "label": "", "paper": 1, "reproduced": 1, "unit": "",
                                       "bound": "below"}])
@@ -109,7 +119,8 @@ def test_update_readme_replaces_only_the_marked_block(results, tmp_path):
     repro.update_readme(readme)
     text = readme.read_text()
     assert text.startswith("intro\n") and text.endswith(f"{repro.README_END}\nafter\n")
-    assert "old table" not in text and "| 03_z | K (`k`) | 1 | 1 | 0 | matches |" in text
+    assert "old table" not in text and "| 03_z | " in text and "# The paper's claims" not in text
+    assert "| Sec. 4.1, grid world |" in text  # the claims table, first
     repro.update_readme(readme)
     assert readme.read_text() == text  # idempotent
     readme.write_text("no markers\n")
@@ -126,13 +137,12 @@ def test_committed_summary_matches_committed_metrics(tmp_path):
     for path in committed.glob("*/metrics.json"):
         (tmp_path / path.parent.name).mkdir()
         shutil.copy(path, tmp_path / path.parent.name / "metrics.json")
-    md, _ = repro.build_summary(tmp_path)
-
-    def body(text):
-        return [line for line in text.splitlines() if not line.startswith("Built from")]
-    assert body(md.read_text()) == body((committed / "summary.md").read_text())
+    shutil.copy(committed / "environment.json", tmp_path / "environment.json")
+    md, _, claims = repro.build_summary(tmp_path)
+    assert md.read_text() == (committed / "summary.md").read_text()
+    assert claims.read_text() == (committed / "claims.md").read_text()
     readme = (repro.ROOT / "README.md").read_text()
-    assert "\n".join(body(md.read_text())[2:]) in readme
+    assert claims.read_text().split("\n", 2)[2].strip() in readme
 
 
 # ---- run: a failed or interrupted run leaves the committed notebook untouched -----------------
@@ -196,3 +206,97 @@ def test_summary_names_a_corrupt_metrics_file_and_exits_2(results, capsys):
     with pytest.raises(SystemExit):
         repro.main(["summary"])
     assert "lacks" in capsys.readouterr().err
+
+
+# ---- provenance: clean commits, the machine, figures -------------------------------------------
+
+def test_a_full_run_into_the_committed_results_refuses_uncommitted_code(monkeypatch):
+    from peg_utils.repro import provenance
+
+    monkeypatch.delenv("PEG_RESULTS_DIR", raising=False)
+    monkeypatch.delenv("PEG_ALLOW_DIRTY", raising=False)
+    monkeypatch.setenv("PEG_BUDGET", "full")
+    monkeypatch.setattr(repro, "git_commit", lambda: "abc1234+dirty")
+    with pytest.raises(RuntimeError, match="commit it before a full run"):
+        repro.stamp_commit()
+    with pytest.raises(SystemExit, match="not running"):
+        repro.run_notebooks(["notebooks/05_jigsaws.ipynb"])
+    monkeypatch.setenv("PEG_ALLOW_DIRTY", "1")
+    assert repro.stamp_commit() == "abc1234+dirty"  # told to: the stamp still says so
+    monkeypatch.delenv("PEG_ALLOW_DIRTY")
+    monkeypatch.setenv("PEG_BUDGET", "fast")
+    assert repro.stamp_commit() == "abc1234+dirty"  # fast results are never committed
+    assert provenance.git_commit().rstrip("+dirty")  # the real one names a commit
+
+
+def test_environment_names_the_machine_and_the_direct_dependencies(tmp_path):
+    from peg_utils.repro import provenance
+
+    path = provenance.write_environment(tmp_path / "environment.json")
+    env = json.loads(path.read_text())
+    assert env["cores"] >= 1 and env["cpu"] and env["os"] and env["python"].startswith("3.")
+    assert env["memory_gib"] > 0 and env["packages"]["numpy"] == np.__version__
+    assert set(env["packages"]) == set(provenance.direct_dependencies()) >= {"torch", "stable-baselines3"}
+
+
+def test_every_figure_is_a_pdf_and_a_200_dpi_png(results):
+    from PIL import Image
+
+    fig, ax = plt.subplots(figsize=(2, 1))
+    ax.plot([0, 1])
+    png = repro.save_figure(fig, "01_line")
+    assert png.with_suffix(".pdf").read_bytes().startswith(b"%PDF")
+    assert Image.open(png).info["dpi"][0] == pytest.approx(200, abs=1)
+    with pytest.raises(ValueError, match="200 dpi"):
+        repro.save_figure(fig, "01_low", dpi=90)
+    plt.close(fig)
+
+
+def test_committed_figures_are_paper_ready():
+    """Every committed figure has a PDF beside a PNG of at least 200 dpi."""
+    from PIL import Image
+
+    figures = sorted((repro.ROOT / "results" / "figures").glob("*.png"))
+    assert figures
+    for png in figures:
+        assert png.with_suffix(".pdf").exists(), f"{png.name} has no PDF"
+        assert Image.open(png).info.get("dpi", (0,))[0] >= 199, f"{png.name} is below 200 dpi"
+
+
+# ---- claims: one verdict per claim of the paper, from its rows ---------------------------------
+
+def test_claim_verdicts_combine_the_row_verdicts():
+    from peg_utils.repro.claims import Claim, claim_verdict
+
+    rows = {k: {"verdict": v} for k, v in (("ok", "consistent"), ("eq", "equal"), ("bad", "differs"),
+                                           ("wide", "inconclusive"), ("met", "bound met"))}
+    assert claim_verdict(Claim("s", "c", ("ok", "eq", "met")), rows) == "reproduced"
+    assert claim_verdict(Claim("s", "c", ("bad",)), rows) == "not reproduced"
+    assert claim_verdict(Claim("s", "c", ("ok", "bad")), rows) == "partly"
+    assert claim_verdict(Claim("s", "c", ("ok", "wide")), rows) == "partly"
+    assert claim_verdict(Claim("s", "c", ("wide",)), rows) == "inconclusive"
+    assert claim_verdict(Claim("s", "c", ("ok", "gone")), rows).startswith("not run (gone")
+    assert claim_verdict(Claim("s", "c", ("ok",), untestable="no data"), rows) == "not testable here"
+    assert claim_verdict(Claim("s", "c", ("ok",), judgement="partly: because"), rows) == "partly (judgement)"
+
+
+def test_every_claim_is_backed_by_committed_metrics():
+    from peg_utils.repro.claims import CLAIMS
+
+    keys = {r["key"] for r in repro.summary_rows(repro.ROOT / "results")}
+    missing = sorted(k for c in CLAIMS for k in c.keys if k not in keys)
+    assert missing == [], "claims cite metrics no notebook writes"
+
+
+def test_a_progress_bar_leaves_one_final_line_under_the_harness(monkeypatch, capsys):
+    from peg_utils.progress import progress
+
+    monkeypatch.setenv("PEG_PROGRESS", "final")
+    assert list(progress(range(3), desc="bootstrap")) == [0, 1, 2]
+    bar = progress(total=10, desc="training", unit="steps")
+    bar.update(4)
+    bar.close()
+    bar.close()
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 2
+    assert lines[0].startswith("bootstrap: 3/3 it in ") and lines[1].startswith("training: 4/10 steps")

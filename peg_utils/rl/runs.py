@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import sys
 from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
@@ -49,13 +48,14 @@ def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int 
     ----------
     fn : picklable callable (a module-level function)
     items : the arguments, one call each
-    desc : label of the progress bar (one line per update, at most one a minute, on stdout)
+    desc : label of the progress bar (`peg_utils.progress`: live, or one final line in a saved notebook)
     n_jobs : local workers (default: every core); ignored on a Dask cluster, which uses all its workers
     scheduler : Dask scheduler address; default ``$PEG_DASK_SCHEDULER``; empty or None runs locally
     progress : show the progress bar
     """
     from joblib import Parallel, delayed
-    from tqdm import tqdm
+
+    from ..progress import progress as bar
 
     items = list(items)
     scheduler = scheduler if scheduler is not None else os.environ.get(SCHEDULER_VARIABLE)
@@ -64,7 +64,7 @@ def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int 
     with _backend(scheduler) as client:
         workers = -1 if client is not None else int(n_jobs or os.cpu_count() or 1)
         out = Parallel(n_jobs=workers, return_as="generator")(delayed(fn)(item) for item in items)
-        return list(tqdm(out, total=len(items), desc=desc, mininterval=60, file=sys.stdout, disable=not progress))
+        return list(bar(out, total=len(items), desc=desc, unit="runs", disable=not progress))
 
 
 def t_interval(values) -> tuple[float, float]:

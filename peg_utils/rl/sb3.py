@@ -6,7 +6,7 @@ Generic over any gymnasium env with a ``Box`` observation and any reward callabl
 * `LearnedRewardVecEnv` replaces the env's reward by the learned reward of the state reached,
   evaluated once per step in batch over all sub-envs, under one terminal-state rule (its docstring);
   the env's own reward is kept in ``info["true_reward"]``.
-* `train` builds an sb3 algorithm (PPO, SAC, TD3, ...) and trains it with a tqdm progress bar.
+* `train` builds an sb3 algorithm (PPO, SAC, TD3, ...) and trains it with a progress bar (`peg_utils.progress`).
 * `evaluate_success` runs N seeded episodes and returns the success rate with a 95% Wilson interval.
 """
 
@@ -108,16 +108,16 @@ def learned_reward_env(env_fn: Callable, reward_fn, gamma: float, reward_range: 
 
 
 class TqdmCallback(BaseCallback):
-    """A tqdm progress bar over environment steps (sb3's own bar needs `rich`, which we do not ship)."""
+    """A progress bar over env steps (`peg_utils.progress`; sb3's own bar needs `rich`, which we do not ship)."""
 
     def __init__(self, total: int, desc: str = "training", mininterval: float = 10.0):
         super().__init__()
         self.total, self.desc, self.mininterval, self.bar = total, desc, mininterval, None
 
     def _on_training_start(self) -> None:
-        from tqdm import tqdm
+        from ..progress import progress
 
-        self.bar = tqdm(total=self.total, desc=self.desc, unit="step", mininterval=self.mininterval)
+        self.bar = progress(total=self.total, desc=self.desc, unit="steps", mininterval=self.mininterval)
 
     def _on_step(self) -> bool:
         self.bar.update(self.training_env.num_envs)
@@ -183,7 +183,7 @@ def train(algo, venv: VecEnv, total_timesteps: int, seed: int = 0, progress: boo
     seed : int
         Seeds the algorithm (networks, exploration).
     progress : bool
-        Show a tqdm bar.
+        Show a progress bar.
     threads : int
         torch threads during training (1 by default: the machine is shared).
     callback : sb3 callback, optional

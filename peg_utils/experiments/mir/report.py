@@ -7,13 +7,22 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from peg_utils.plotting import METHOD_COLORS
+from peg_utils.repro.summary import verdict
+
 #: The paper's success rates (Sec. 4.2, Fig. "Results for the MiR100 navigation environment").
 PAPER = {"PPO_expert": 0.81, "PPO_peglearn": 0.79, "TD3_expert": 0.93, "TD3_peglearn": 0.90}
 PAPER_DEMO_SUCCESS = 0.50
 LABELS = {"PPO_expert": "PPO, expert reward", "PPO_peglearn": "PPO, PeGLearn reward",
           "TD3_expert": "TD3 (for D4PG), expert reward", "TD3_peglearn": "TD3 (for D4PG), PeGLearn reward"}
-#: One colour per reward, one line style per algorithm, in every figure of the notebook.
-COLORS = {"PPO_expert": "tab:gray", "PPO_peglearn": "tab:blue", "TD3_expert": "0.35", "TD3_peglearn": "tab:cyan"}
+#: The reward's colour (the package's method colours), one line style per algorithm.
+COLORS = {f"{algo}_{reward}": METHOD_COLORS[name] for algo in ("PPO", "TD3")
+          for reward, name in (("expert", "expert"), ("peglearn", "PeGLearn"))}
+LINESTYLES = {agent: "-" if agent.startswith("PPO") else "--" for agent in COLORS}
+#: What each row verdict means, in the notebook's words.
+READING = {"consistent": "consistent with the paper (inside an informative interval)",
+           "inconclusive": "inside our interval, but the interval is too wide to tell (inconclusive)",
+           "differs": "outside our interval (differs)"}
 #: Budget rule, fixed before the runs: a curve has reached its plateau when the mean success of its last
 #: three checkpoints is within PLATEAU_TOL of the three before them.
 PLATEAU_TOL = 0.05
@@ -78,14 +87,15 @@ def results_text(summary: pd.DataFrame, comp: pd.DataFrame, budget: pd.DataFrame
     """The notebook's reading of its results, every number from the computed tables."""
     lines = []
     for agent, row in summary.iterrows():
+        said = verdict(PAPER[agent], float(row.success), ci95=[row.ci_lo, row.ci_hi], unit="fraction")
         lines.append(f"- **{LABELS[agent]}**: {row.success:.2f} [{row.ci_lo:.2f}, {row.ci_hi:.2f}] over "
-                     f"{row.n_seeds} seeds (per seed {row.per_seed}, {episodes} test layouts each); paper "
-                     f"{PAPER[agent]:.2f}, {'inside' if row.ci_lo <= PAPER[agent] <= row.ci_hi else 'outside'} "
-                     "our interval.")
+                     f"{row.n_seeds} seeds (per seed {row.per_seed}, {episodes} test layouts each); the paper's "
+                     f"{PAPER[agent]:.2f} is {READING[said]}.")
     for algo, row in comp.iterrows():
         lines.append(f"- **{algo}: PeGLearn minus expert** {row.ours_diff:+.2f} [{row.ci_lo:+.2f}, {row.ci_hi:+.2f}] "
                      f"(Welch 95% interval over seeds) vs the paper's {row.paper_diff:+.2f}: the paper's difference is "
-                     f"{'inside' if row.paper_diff_inside_ours else 'outside'} our interval.")
+                     f"{READING[verdict(row.paper_diff, row.ours_diff, ci95=[row.ci_lo, row.ci_hi], unit='fraction')]}."
+                     )
     for agent, row in budget.iterrows():
         state = ("has plateaued" if row.plateaued else "is still rising")
         lines.append(f"- **Budget, {LABELS[agent]}**: mean success {row.success_at_half:.2f} at half of the "

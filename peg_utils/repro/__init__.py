@@ -1,0 +1,246 @@
+"""The notebooks' harness: budget, seeding, figures and metrics.json (docs/design.md, sections 4-5).
+
+Where results go: at ``PEG_BUDGET=full`` into ``results/`` (committed); at ``fast`` (what
+``make test`` runs) into ``results/_fast/`` (ignored by git), so a test run never replaces the
+committed full-budget results. ``PEG_RESULTS_DIR`` overrides both. A notebook that cannot
+reproduce the committed results on this machine (notebook 05 without the licensed JIGSAWS files)
+calls `use_results_variant`, and its results and executed copy go to ``<results>/_<variant>/``.
+
+Submodules: `runner` executes the notebooks (a failed or interrupted run leaves the committed
+notebook untouched), `summary` builds results/summary.md, `claims` results/claims.md, and
+`provenance` stamps each run with its commit and this machine.
+
+Command line (used by ``make reproduce``)::
+
+    python -m peg_utils.repro run [--only 03] notebooks/*.ipynb
+    python -m peg_utils.repro summary     # results/summary.md, summary.csv, claims.md
+    python -m peg_utils.repro readme      # the README's claims and timing block
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+#: fast: CI (< 3 min per notebook); full: the committed results; paper: the paper's own training budgets
+#: where they exceed ours (notebook 03; other notebooks run their full budget), results to results/_paper/.
+BUDGETS = ("fast", "full", "paper")
+ROOT = Path(__file__).resolve().parents[2]
+#: Set to 1 to let a full-budget run stamp results from a tree with uncommitted changes.
+ALLOW_DIRTY_VARIABLE = "PEG_ALLOW_DIRTY"
+
+
+def budget() -> str:
+    """The run budget from ``PEG_BUDGET`` (default ``full``); anything else is an error."""
+    value = os.environ.get("PEG_BUDGET", "full").strip().lower()
+    if value not in BUDGETS:
+        raise ValueError(f"PEG_BUDGET must be one of {BUDGETS}, got {value!r}")
+    return value
+
+
+def select_config(configs: dict, name: str | None = None):
+    """The configuration of budget ``name`` (default: the current `budget()`) from an experiment's
+    ``CONFIGS = {"fast": Config(...), "full": Config(...)}``; an unknown budget is an error.
+    ``paper`` falls back to ``full`` for an experiment without a paper-scale configuration."""
+    name = budget() if name is None else name
+    if name == "paper" and "paper" not in configs and "full" in configs:
+        name = "full"
+    if name not in configs:
+        raise ValueError(f"budget must be one of {tuple(configs)}, got {name!r}")
+    return configs[name]
+
+
+def config_record(config) -> dict:
+    """A JSON-ready dict of a configuration (a dataclass or a mapping), for metrics.json."""
+    import dataclasses
+
+    if dataclasses.is_dataclass(config):
+        config = dataclasses.asdict(config)
+    if not isinstance(config, dict):
+        raise ValueError(f"config must be a dataclass or a dict, got {type(config).__name__}")
+    return json.loads(json.dumps(config, default=_json_default))
+
+
+def results_dir() -> Path:
+    """Root of the results for the current budget and variant (see module docstring)."""
+    override = os.environ.get("PEG_RESULTS_DIR")
+    if override:
+        base = Path(override)
+    else:
+        base = ROOT / "results" if budget() == "full" else ROOT / "results" / f"_{budget()}"
+    variant = os.environ.get("PEG_RESULTS_VARIANT")
+    return base / variant if variant else base
+
+
+def use_results_variant(name: str, reason: str) -> Path:
+    """Send the rest of this run's results (figures, metrics.json, the executed notebook) to
+    ``<results>/<name>/`` instead of the committed ones, and say why (one line, also to the harness).
+
+    For a run that cannot reproduce the committed results here, e.g. notebook 05 on the synthetic
+    sample when this machine lacks the licensed JIGSAWS files. ``name`` is a plain folder name
+    starting with "_" (git ignores ``results/_*``).
+    """
+    if not (name.startswith("_") and name[1:].isidentifier()):
+        raise ValueError(f"a results variant is a plain name starting with '_', got {name!r}")
+    os.environ["PEG_RESULTS_VARIANT"] = name
+    target = results_dir()
+    report = os.environ.get("PEG_RUN_REPORT")
+    if report:
+        Path(report).write_text(json.dumps({"variant": name, "reason": reason, "results_dir": str(target)}))
+    print(f"{reason}: the results of this run go to {target}, the committed ones are untouched")
+    return target
+
+
+def seed_everything(seed: int) -> np.random.Generator:
+    """Seed python, numpy and (if installed) torch; return a fresh numpy Generator."""
+    random.seed(seed)
+    np.random.seed(seed)
+    try:
+        import torch
+    except ImportError:
+        pass
+    else:
+        torch.manual_seed(seed)
+    return np.random.default_rng(seed)
+
+
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+
+def atomic_write(path: Path, write) -> Path:
+    """Write ``path`` through ``write(binary_file)`` into a temp file in the same folder, then rename
+    it over ``path``: a failed or interrupted write leaves the previous file whole and no temp file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give results the usual permissions
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def refuse_overwrite(paths, force: bool, how: str = "pass --force to overwrite") -> None:
+    """The one overwrite guard: unless ``force``, raise FileExistsError naming the first existing
+    path among ``paths`` and how many exist, with ``how`` as the fix."""
+    existing = [Path(p) for p in paths if p is not None and Path(p).exists()]
+    if existing and not force:
+        more = f" (and {len(existing) - 1} more)" if len(existing) > 1 else ""
+        raise FileExistsError(f"{existing[0]} exists{more}; {how}")
+
+
+#: Every figure is saved at this resolution (PNG) and as a PDF.
+FIGURE_DPI = 200
+
+
+def save_figure(fig, name: str, dpi: int = FIGURE_DPI) -> Path:
+    """Save a matplotlib figure as ``<results>/figures/<name>.png`` (at ``dpi``, at least 200) and
+    ``<name>.pdf``, atomically; return the PNG's path."""
+    if not name or "/" in name or name.endswith((".png", ".pdf")):
+        raise ValueError(f"figure name must be a plain stem like '05_knot_dags', got {name!r}")
+    if dpi < FIGURE_DPI:
+        raise ValueError(f"figures are saved at >= {FIGURE_DPI} dpi, got {dpi}")
+    folder = results_dir() / "figures"
+    atomic_write(folder / f"{name}.pdf", lambda fh: fig.savefig(fh, format="pdf", bbox_inches="tight"))
+    return atomic_write(folder / f"{name}.png",
+                        lambda fh: fig.savefig(fh, format="png", dpi=dpi, bbox_inches="tight"))
+
+
+ROW_KEYS = {"key", "label", "paper", "reproduced", "unit"}
+
+
+def _check_row(row: dict) -> dict:
+    missing = ROW_KEYS - row.keys()
+    if missing:
+        raise ValueError(f"metrics row {row.get('key', row)!r} lacks {sorted(missing)}")
+    if row.get("bound") not in (None, "upper", "lower"):
+        raise ValueError(f"metrics row {row['key']!r}: bound must be 'upper', 'lower' or absent")
+    if row.get("kind") not in (None, "setup", "simulated"):
+        raise ValueError(f"metrics row {row['key']!r}: kind must be 'setup', 'simulated' or absent")
+    return row
+
+
+def stamp_commit() -> str:
+    """The commit to stamp results with. Results that go into the committed ``results/`` at the
+    full budget must come from committed code: a ``+dirty`` tree is refused unless
+    ``PEG_ALLOW_DIRTY=1`` says so (the stamp then still says ``+dirty``)."""
+    commit = git_commit()
+    committed = results_dir().resolve().is_relative_to((ROOT / "results").resolve())
+    if (commit.endswith("+dirty") and budget() == "full" and committed
+            and os.environ.get(ALLOW_DIRTY_VARIABLE) != "1"):
+        raise RuntimeError(f"the code differs from commit {commit[:-6]}: commit it before a full run, so the "
+                           f"results can name the code that made them (or set {ALLOW_DIRTY_VARIABLE}=1)")
+    return commit
+
+
+def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = None, config=None) -> Path:
+    """Write ``<results>/<notebook>/metrics.json`` atomically (schema: docs/design.md, section 5).
+
+    Each row needs key, label, paper (None if the paper gives no number), reproduced, unit;
+    n, ci95 and bound ("upper" when the paper's number is an upper bound such as "< 30 s",
+    "lower" for a lower bound) are optional. Keys must be unique. ``config`` (the experiment's
+    resolved configuration: budget sizes, eps, scales, hyperparameters) is recorded as "config".
+    A row's "kind" is "setup" (a design constant, equal to the paper's by construction) or
+    "simulated" (computed on invented data); neither gets a verdict. The commit stamp is
+    `stamp_commit`'s: a full-budget run into the committed results refuses uncommitted code.
+    """
+    rows = [_check_row(dict(r)) for r in rows]
+    keys = [r["key"] for r in rows]
+    if len(set(keys)) != len(keys):
+        raise ValueError(f"duplicate metrics keys: {sorted({k for k in keys if keys.count(k) > 1})}")
+    commit = stamp_commit()
+    doc = {"notebook": notebook, "budget": budget(),
+           "runtime_s": None if runtime_s is None else round(float(runtime_s), 1),
+           "git_commit": commit,
+           "config": None if config is None else config_record(config), "rows": rows}
+    data = json.dumps(doc, indent=1, default=_json_default).encode() + b"\n"
+    return atomic_write(results_dir() / notebook / "metrics.json", lambda fh: fh.write(data))
+
+
+def _json_default(x):
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    raise TypeError(f"not JSON serialisable: {type(x).__name__}")
+
+
+class MetricsError(ValueError):
+    """A metrics.json that cannot be read or does not follow the schema; names the file."""
+
+
+def read_metrics(path: Path) -> dict:
+    """A metrics.json, checked against the schema (notebook, rows with the required keys)."""
+    try:
+        doc = json.loads(Path(path).read_text())
+    except json.JSONDecodeError as exc:
+        raise MetricsError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}); "
+                           "re-run its notebook or restore it from git") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("notebook"), str) or not isinstance(doc.get("rows"), list):
+        raise MetricsError(f"{path}: needs a 'notebook' name and a 'rows' list")
+    try:
+        for r in doc["rows"]:
+            _check_row(r if isinstance(r, dict) else {"key": r})
+    except ValueError as exc:
+        raise MetricsError(f"{path}: {exc}") from None
+    return doc
+
+
+from .commands import main  # noqa: E402
+from .provenance import git_commit  # noqa: E402  (after the helpers it builds on)
+from .runner import run_notebooks  # noqa: E402
+from .summary import README_END, README_START, build_summary, summary_rows, update_readme, verdict  # noqa: E402
+
+__all__ = ["BUDGETS", "FIGURE_DPI", "ROOT", "MetricsError", "README_END", "README_START", "atomic_write", "budget",
+           "build_summary", "config_record", "git_commit", "main", "read_metrics", "refuse_overwrite", "results_dir",
+           "run_notebooks", "save_figure", "seed_everything", "select_config", "stamp_commit", "summary_rows",
+           "update_readme", "use_results_variant", "verdict", "write_metrics"]

@@ -1,0 +1,164 @@
+"""results/summary.md and summary.csv: every metrics row beside the paper's number, with a verdict
+from the interval rule below; and the README block (claims, then wall times), all generated."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+
+from . import ROOT, atomic_write, read_metrics, results_dir
+
+#: Units of quantities on [0, 1] (success rates and their differences): their 95% interval is
+#: informative when its half-width is at most RATE_HALF_WIDTH; any other quantity's when it is at most
+#: RELATIVE_HALF_WIDTH x |paper|. Fixed before the rule was applied to any result.
+RATE_UNITS = {"fraction"}
+RATE_HALF_WIDTH, RELATIVE_HALF_WIDTH = 0.2, 0.25
+VERDICT_RULE = (
+    "Verdicts (the same rule for every row): a row with a 95% interval is *consistent* when the paper's value lies "
+    f"inside it and the interval is informative (half-width <= {RATE_HALF_WIDTH} for a rate or a difference of "
+    f"rates, <= {RELATIVE_HALF_WIDTH:.0%} of the paper's value otherwise), *inconclusive* when the paper's value "
+    "lies inside an uninformative interval, and *differs* when it lies outside; a count is *equal* or *differs*; a "
+    "bound (< or >) is *met* or *missed* by the interval's far end (the value itself without an interval); a value "
+    "with neither gets *no interval*. Setup rows (design constants, equal by construction) and simulated rows "
+    "(invented data) get no verdict. Each row's interval says what it covers (seeds, layouts, resamples).")
+GOOD, BAD, UNSURE = {"consistent", "equal", "bound met"}, {"differs", "bound missed"}, {"inconclusive"}
+
+
+def _number(x) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def verdict(paper, reproduced, bound: str | None = None, ci95=None, unit: str = "", kind: str | None = None) -> str:
+    """The row verdict of `VERDICT_RULE`; '' when the paper or we give no scalar (or for setup/simulated rows)."""
+    if kind in ("setup", "simulated") or not (_number(paper) and _number(reproduced)):
+        return ""
+    lo, hi = (ci95 if ci95 is not None else (reproduced, reproduced))
+    if bound == "upper":
+        return "bound met" if hi <= paper else "bound missed"
+    if bound == "lower":
+        return "bound met" if lo >= paper else "bound missed"
+    if isinstance(paper, int) and isinstance(reproduced, int):
+        return "equal" if paper == reproduced else "differs"
+    if ci95 is None:
+        return "no interval"
+    if not lo <= paper <= hi:
+        return "differs"
+    allowed = RATE_HALF_WIDTH if unit in RATE_UNITS else RELATIVE_HALF_WIDTH * abs(paper)
+    return "consistent" if (hi - lo) / 2 <= allowed + 1e-12 else "inconclusive"
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.4g}" if math.isfinite(v) else str(v)
+    if isinstance(v, list) and len(v) > 6:
+        return "[" + ", ".join(_fmt(x) for x in v[:6]) + ", ...]"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    return str(v)
+
+
+def value_text(row: dict) -> str:
+    """The reproduced value with its 95% interval, e.g. ``0.637 [0.351, 0.922]``."""
+    ci = row.get("ci95")
+    return _fmt(row["reproduced"]) + (f" [{_fmt(ci[0])}, {_fmt(ci[1])}]" if ci else "")
+
+
+def summary_rows(root: Path) -> list[dict]:
+    """One row per metrics row of every ``<root>/*/metrics.json``, sorted by notebook."""
+    out = []
+    for path in sorted(root.glob("*/metrics.json")):
+        doc = read_metrics(path)
+        for r in doc["rows"]:
+            num = _number(r["paper"]) and _number(r["reproduced"])
+            ci = r.get("ci95")
+            out.append({"notebook": doc["notebook"], "key": r["key"], "label": r["label"],
+                        "paper": r["paper"], "reproduced": r["reproduced"], "ci95": ci, "unit": r["unit"],
+                        "difference": (r["reproduced"] - r["paper"]) if num else None,
+                        "verdict": verdict(r["paper"], r["reproduced"], r.get("bound"), ci, r["unit"], r.get("kind")),
+                        "bound": r.get("bound"), "kind": r.get("kind") or "result",
+                        "runtime_s": doc.get("runtime_s"), "budget": doc.get("budget"),
+                        "git_commit": doc.get("git_commit")})
+    return out
+
+
+def runtime_table(rows: list[dict], root: Path) -> list[str]:
+    """Markdown lines: each notebook's budget, wall time and commit stamp, the total, and the machine."""
+    runs = {}
+    for r in rows:
+        runs.setdefault(r["notebook"], (r["budget"], r["runtime_s"], r["git_commit"]))
+    total = sum(t for _, t, _ in runs.values() if _number(t))
+    lines = ["| notebook | budget | wall time (s) | code commit |", "|---|---|---|---|"]
+    lines += [f"| {nb} | {b} | {_fmt(t)} | {c} |" for nb, (b, t, c) in runs.items()]
+    lines += [f"| total | | {total:.0f} ({total / 60:.0f} min) | |"]
+    env_path = root / "environment.json"
+    if env_path.exists():
+        env = json.loads(env_path.read_text())
+        lines += ["", f"Machine (`environment.json`): {env.get('cpu')}, {env.get('cores')} cores, "
+                  f"{env.get('memory_gib')} GiB, {env.get('os')}, "
+                  f"Python {env.get('python')}."]
+    return lines
+
+
+def _table(rows: list[dict], verdicts: bool) -> list[str]:
+    sign = {"upper": "< ", "lower": "> ", None: ""}
+    head = "| notebook | quantity | paper | reproduced [95% interval] | difference |" + (" verdict |" * verdicts)
+    lines = [head, "|---|---|---|---|---|" + ("---|" if verdicts else "")]
+    for r in rows:
+        line = (f"| {r['notebook']} | {r['label']} (`{r['key']}`) | {sign[r['bound']]}{_fmt(r['paper'])} "
+                f"| {value_text(r)} | {_fmt(r['difference'])} |")
+        lines.append(line + (f" {r['verdict']} |" if verdicts else ""))
+    return lines
+
+
+def build_summary(root: Path | None = None) -> tuple[Path, Path, Path]:
+    """Write ``summary.md``, ``summary.csv`` and ``claims.md`` under the results root from the metrics files."""
+    from .claims import build_claims
+
+    root = Path(root) if root else results_dir()
+    rows = summary_rows(root)
+    buf = io.StringIO()
+    cols = ["notebook", "key", "kind", "label", "paper", "reproduced", "ci95_lo", "ci95_hi", "difference", "verdict"]
+    writer = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
+    writer.writeheader()
+    writer.writerows({**r, "ci95_lo": (r["ci95"] or [None])[0], "ci95_hi": (r["ci95"] or [None, None])[1]}
+                     for r in rows)
+    csv_path = atomic_write(root / "summary.csv", lambda fh: fh.write(buf.getvalue().encode()))
+    lines = ["# Paper vs reproduced, row by row", "",
+             "Built from `*/metrics.json` by `python -m peg_utils.repro summary`; the claim-level verdicts are in "
+             "`claims.md`. " + VERDICT_RULE, "", "## Wall time", ""]
+    lines += runtime_table(rows, root)
+    for title, kind, verdicts in (("Results", "result", True),
+                                  ("Setup rows (design constants, equal by construction: no verdict)", "setup", False),
+                                  ("Simulated rows (invented data: no verdict)", "simulated", False)):
+        chosen = [r for r in rows if r["kind"] == kind]
+        if chosen:
+            lines += ["", f"## {title}", ""] + _table(chosen, verdicts)
+    text = "\n".join(lines) + "\n"
+    md_path = atomic_write(root / "summary.md", lambda fh: fh.write(text.encode()))
+    return md_path, csv_path, build_claims(root)
+
+
+README_START, README_END = "<!-- summary:start -->", "<!-- summary:end -->"
+
+
+def update_readme(readme: Path | None = None, root: Path | None = None) -> Path:
+    """Replace the block between the summary markers of README.md with the claims table (claims.md)
+    and the wall-time table: a function of the committed results only, so a run that changed no
+    metrics leaves README.md unchanged."""
+    readme = Path(readme) if readme else ROOT / "README.md"
+    root = Path(root) if root else results_dir()
+    text = readme.read_text()
+    if text.count(README_START) != 1 or text.count(README_END) != 1:
+        raise ValueError(f"{readme} needs exactly one {README_START} ... {README_END} block")
+    claims = (root / "claims.md").read_text().split("\n", 2)[2].strip()  # drop the title line
+    head, rest = text.split(README_START)
+    tail = rest.split(README_END)[1]
+    body = "\n".join([README_START, "<!-- generated by `python -m peg_utils.repro readme` from results/ -->",
+                      claims, "", "Wall time per notebook at the full budget (every row, with its verdict, is in "
+                      "[`results/summary.md`](results/summary.md)):", "", *runtime_table(summary_rows(root), root), ""])
+    return atomic_write(readme, lambda fh: fh.write((head + body + README_END + tail).encode()))
