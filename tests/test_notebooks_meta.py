@@ -1,6 +1,7 @@
 """Every notebook follows docs/design.md (section 4): a `parameters` cell reading PEG_BUDGET and a metrics writer."""
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -33,3 +34,37 @@ def test_notebook_is_small_and_executed(path):
     assert path.stat().st_size < 2 * 2**20, "keep committed notebooks under 2 MB"
     code = [c for c in cells(path) if c["cell_type"] == "code" and c["source"]]
     assert all(c.get("execution_count") for c in code), "commit notebooks with the outputs of a full run"
+
+
+def _texts(cell) -> list[str]:
+    out = []
+    for o in cell.get("outputs", []):
+        if "text" in o:
+            out.append("".join(o["text"]))
+        out += ["".join(v) for k, v in o.get("data", {}).items() if k.startswith("text/")]
+    return out
+
+
+#: A decimal number in prose: not part of a word, a version or a section reference ("Sec. 4.1").
+DECIMAL = re.compile(r"(?<![\w.])(?<!Sec\. )(?<!Secs\. )\d+\.\d+(?![\w.])")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_markdown_numbers_come_from_the_notebook(path):
+    """A decimal number typed into a markdown cell must appear in an output (a result the notebook computed)
+    or in a code cell (an input it sets), so a stale number typed by hand fails here."""
+    nb = cells(path)
+    known = "\n".join(t for c in nb for t in _texts(c)) + "\n".join("".join(c["source"]) for c in nb
+                                                                   if c["cell_type"] == "code")
+    stale = [(k, m.group()) for k, c in enumerate(nb) if c["cell_type"] == "markdown"
+             for m in DECIMAL.finditer("".join(c["source"])) if m.group() not in known]
+    assert stale == [], "markdown numbers no output or code cell contains: (cell, number)"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_committed_outputs_hold_no_progress_widgets_or_update_streams(path):
+    """Progress bars leave at most their final line in a committed notebook: no widget state, no \\r updates."""
+    for k, c in enumerate(cells(path)):
+        for o in c.get("outputs", []):
+            assert "application/vnd.jupyter.widget-view+json" not in o.get("data", {}), f"cell {k}: a widget"
+            assert "\r" not in "".join(o.get("text", "")), f"cell {k}: a stream of progress updates"

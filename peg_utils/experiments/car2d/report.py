@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from peg_utils.plotting import reward_heatmap
+from peg_utils.plotting import METHOD_COLORS, reward_heatmap
 from peg_utils.rl.runs import group_runs
 
 from . import env as car2d
@@ -15,7 +15,7 @@ from . import experiment as ce
 from .policies import paid_reward
 
 #: One colour per DAG in every figure of the notebook.
-COLORS = {"peglearn": "tab:blue", "manual": "tab:orange"}
+COLORS = {"peglearn": METHOD_COLORS["PeGLearn"], "manual": METHOD_COLORS["user DAG"]}
 LABELS = {"peglearn": "PeGLearn DAG", "manual": "user DAG"}
 EVENT_COLORS = {"goal": "tab:green", "collision": "tab:red", "left_workspace": "tab:purple", "horizon": "k"}
 SPEC_LEGEND = ("phi1: reach the goal (d_goal < 1); phi2: avoid the parked car (d_obs >= 3); "
@@ -32,6 +32,19 @@ def shared_maps(models: dict, reward_ranges: dict) -> tuple[dict, tuple, tuple[f
     lo = min(float(v.min()) for v in maps.values())
     hi = max(float(v.max()) for v in maps.values())
     return maps, extent, (lo, hi)
+
+
+def goal_minus_obstacle(values: np.ndarray, extent) -> float:
+    """How the map follows the entities: mean reward where the goal is reached (d_goal < GOAL_TOL) minus the
+    mean over the parked car's hindrance region (0 < d_obs < D_SAFE), as a share of the map's range."""
+    ny, nx = values.shape
+    X, Y = np.meshgrid(np.linspace(extent[0], extent[1], nx), np.linspace(extent[2], extent[3], ny))
+    xy = np.stack([X, Y], axis=-1)
+    goal = car2d.goal_distance(xy) < car2d.GOAL_TOL
+    d_obs = car2d.obstacle_distance(xy)
+    near = (d_obs > 0) & (d_obs < car2d.D_SAFE)
+    span = float(values.max() - values.min()) or 1.0
+    return float(values[goal].mean() - values[near].mean()) / span
 
 
 def draw_map(ax, values, extent, vlim, title, colorbar=True):

@@ -37,7 +37,8 @@ from . import env as car2d
 from . import experiment as ce
 
 DELTAS = (1.0, 2.0, 3.0)
-T_FASTS = (ce.T_FAST, round(1.25 * ce.T_FAST, 1), round(1.75 * ce.T_FAST, 1))
+T_FAST_FACTORS = (1, 1.25, 1.75)  # x the shortest lawful drive
+T_FASTS = tuple(ce.T_FAST if f == 1 else round(f * ce.T_FAST, 1) for f in T_FAST_FACTORS)
 SCALES = ("common", "per-spec")
 EPSILONS = (0.0, 0.05, 0.1, 0.2, 0.3)
 DEMO_SETS = ("all", "good")

@@ -5,17 +5,22 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-#: Display name, colour and line style of every method and control.
+from peg_utils.plotting import METHOD_COLORS
+
+#: Display name, colour (the package's method colours) and line style of every method and control.
 STYLE = {
-    "peglearn": ("PeGLearn DAG", "#1f77b4", "-"),
-    "manual": ("user DAG", "#ff7f0e", "--"),
-    "maxent": ("MaxEnt IRL", "#2ca02c", "-."),
-    "mce": ("MCE IRL", "#d62728", ":"),
-    "goal only": ("goal only (no demos)", "#7f7f7f", "-"),
+    "peglearn": ("PeGLearn DAG", METHOD_COLORS["PeGLearn"], "-"),
+    "manual": ("user DAG", METHOD_COLORS["user DAG"], "--"),
+    "maxent": ("MaxEnt IRL", METHOD_COLORS["MaxEnt IRL"], "-."),
+    "mce": ("MCE IRL", METHOD_COLORS["MCE IRL"], ":"),
+    "goal only": ("goal only (no demos)", METHOD_COLORS["goal only"], "-"),
     "maxent (γ=1)": ("MaxEnt IRL, γ = 1", "#98df8a", "-."),
     "mce (γ=1)": ("MCE IRL, γ = 1", "#ff9896", ":"),
 }
 UNVISITED = "#d9d9d9"  # reward-map colour of cells no demonstration visited
+#: Marker per method in line plots, so two methods with equal values stay apart (filled vs hollow).
+MARKERS = {"peglearn": ("o", True), "manual": ("s", False), "maxent": ("^", True), "mce": ("v", True),
+           "goal only": ("D", True)}
 SPEC_LEGEND = "φ1: avoid obstacles · φ2: reach the goal · φ3: reach it within T_goal steps"
 
 
@@ -99,8 +104,8 @@ def plot_success_bars(summary: pd.DataFrame, optimal: dict, methods, paper: dict
             ax.plot(x, [paper[method]] * len(sizes), "D", mfc="white", mec=STYLE[method][1], mew=1.5, ms=6,
                     label=f"paper, {name(method)}: {paper[method]:.2f} (size not stated)")
     for i, n in enumerate(sizes):
-        ax.hlines(optimal[n], i - 0.45, i + 0.45, colors="black", lw=1.5,
-                  label="optimal policy (true dynamics)" if i == 0 else None)
+        ax.hlines(optimal[n], i - 0.45, i + 0.45, colors="black", lw=1.2, linestyles=(0, (4, 2)),
+                  label="optimal policy (true dynamics), dashed" if i == 0 else None)
     ax.set_xticks(np.arange(len(sizes)), [f"{n}x{n}" for n in sizes])
     return _finish(fig, ax, title)
 
@@ -115,7 +120,9 @@ def plot_success_vs(summary: pd.DataFrame, x: str, optimal, methods, xlabel: str
     for method in methods:
         g = summary[summary["method"] == method].sort_values(x)
         _, color, ls = STYLE[method]
-        ax.plot(g[x], g["success"], ls, marker="o", color=color, label=name(method), lw=1.6, ms=4)
+        marker, filled = MARKERS.get(method, ("o", True))
+        ax.plot(g[x], g["success"], ls, marker=marker, color=color, label=name(method), lw=1.6,
+                ms=4 if filled else 7, mfc=color if filled else "none", mew=1.4)
         ax.fill_between(g[x], g["ci_lo"], g["ci_hi"], color=color, alpha=0.15, lw=0)
     if isinstance(optimal, dict):
         ax.plot(list(optimal), list(optimal.values()), color="black", lw=1.2, label="optimal policy")

@@ -167,3 +167,71 @@ def edges_present(boot: np.ndarray, specs, edges: Iterable[tuple[str, str]]) -> 
     index = {s: k for k, s in enumerate(specs)}
     pairs = np.array([[index[u], index[v]] for u, v in edges], dtype=int).reshape(-1, 2)
     return boot[:, pairs[:, 0], pairs[:, 1]].sum(axis=1)
+
+
+#: The six criteria's meanings, for figure captions.
+CRITERIA_LEGEND = ("TR: respect for tissue · SNH: suture/needle handling · TM: time and motion · FO: flow of "
+                   "operation · P: overall performance · Q: quality of final product")
+#: How a pair of criteria compares in the paper's figure and in the learned graph, for `paper_edge_table`.
+AGREEMENT = ("matched", "reversed", "missing", "extra")
+
+
+def paper_edge_table(graph: PerformanceGraph, paper_edges: Iterable[tuple[str, str]],
+                     boot: np.ndarray | None = None) -> pd.DataFrame:
+    """One row per edge of the paper's graph or of ours: the edge (in the paper's direction, else ours),
+    whether the paper and we have it (``ours``: same / reversed / none), the net mean difference of the
+    ratings (its weight in the learned graph at eps = 0) and, given the bootstrap's ``present`` array,
+    how often it finds the edge."""
+    specs, paper = list(graph.specs), {tuple(e) for e in paper_edges}
+    net = graph.mean_graph - graph.mean_graph.T
+    freq = boot.mean(axis=0) if boot is not None else np.full(net.shape, np.nan)
+    learned = {(specs[i], specs[j]) for i, j in zip(*np.nonzero(graph.adjacency > 0))}
+    rows = []
+    for u, v in sorted(paper | {e for e in learned if e[::-1] not in paper}, key=lambda e: (specs.index(e[0]), e[1])):
+        i, j = specs.index(u), specs.index(v)
+        ours = "same" if (u, v) in learned else "reversed" if (v, u) in learned else "none"
+        status = ("matched" if ours == "same" else "reversed" if ours == "reversed" else "missing") \
+            if (u, v) in paper else "extra"
+        rows.append({"edge": f"{u} -> {v}", "paper": "yes" if (u, v) in paper else "no", "ours": ours,
+                     "status": status, "mean difference": float(net[i, j]), "bootstrap frequency": float(freq[i, j])})
+    return pd.DataFrame(rows)
+
+
+def plot_agreement(tables: Mapping[str, pd.DataFrame], specs, titles: Mapping[str, str]):
+    """Per group, a criteria x criteria matrix: cell (row u, column v) is the pair's verdict for the edge
+    u -> v (matched, reversed, missing, extra), so every disagreement with the paper shows at a glance."""
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    colors = {"matched": "#c7e9c0", "reversed": "#d62728", "missing": "#ff7f0e", "extra": "#9467bd"}
+    cmap = ListedColormap(["white", *colors.values()])
+    fig, axes = plt.subplots(1, len(tables), figsize=(3.3 * len(tables), 3.6), squeeze=False)
+    for ax, (group, table) in zip(axes[0], tables.items()):
+        grid = np.zeros((len(specs), len(specs)))
+        for row in table.itertuples():
+            u, v = row.edge.split(" -> ")
+            grid[list(specs).index(u), list(specs).index(v)] = 1 + AGREEMENT.index(row.status)
+            if row.status != "matched":
+                ax.text(list(specs).index(v), list(specs).index(u), row.status[0].upper(), ha="center",
+                        va="center", fontsize=9, fontweight="bold", color="white")
+        ax.imshow(grid, cmap=cmap, vmin=0, vmax=len(AGREEMENT))
+        ax.set_xticks(range(len(specs)), specs, fontsize=8)
+        ax.set_yticks(range(len(specs)), specs, fontsize=8)
+        ax.set_xlabel("worse (v)")
+        ax.set_ylabel("better (u)")
+        ax.set_title(titles[group], fontsize=9)
+        for spine in ax.spines.values():
+            spine.set_visible(True)
+    fig.legend(handles=[Patch(color=c, label=k) for k, c in colors.items()], loc="outside right center",
+               title="edge u -> v", fontsize=8)
+    fig.subplots_adjust(right=0.88, wspace=0.45)
+    return fig
+
+
+def best_on(means: pd.DataFrame, criteria: Iterable[str], groups: Iterable[str] = ("E", "I", "N"),
+            top: int = 2) -> pd.Series:
+    """Per group: whether every one of ``criteria`` ranks among its ``top`` best mean ratings (ties share the
+    better rank)."""
+    ranks = means.loc[list(groups), list(CRITERIA)].rank(axis=1, ascending=False, method="min")
+    return (ranks[list(criteria)] <= top).all(axis=1)

@@ -340,6 +340,7 @@ def test_reproduce_without_the_licensed_files_leaves_the_committed_real_data_res
     repo = tmp_path / "repo"
     shutil.copytree(ROOT / "peg_utils", repo / "peg_utils", ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copytree(ROOT / "data" / "jigsaws_ratings", repo / "data" / "jigsaws_ratings")
+    shutil.copy(ROOT / "requirements.in", repo / "requirements.in")  # environment.json lists its packages
     (repo / "notebooks").mkdir()
     shutil.copy(NOTEBOOK, repo / "notebooks" / NOTEBOOK.name)
     shutil.copytree(ROOT / "results" / "05_jigsaws", repo / "results" / "05_jigsaws")
