@@ -47,7 +47,7 @@ test-notebooks: $(STAMP) ## nbval over notebooks/*.ipynb at PEG_BUDGET=fast
 	  if [ -z "$(NOTEBOOKS)" ]; then echo "no notebooks yet: nothing to check"; \
 	  else PEG_BUDGET=fast MPLBACKEND=Agg $(PY) -m pytest -q --nbval-lax --nbval-current-env $(NOTEBOOKS); fi)
 
-reproduce: $(STAMP) ## run the notebooks at PEG_BUDGET (default full, in place); results/summary.md, README table
+reproduce: $(STAMP) ## run the notebooks at PEG_BUDGET (default full, in place; refuses uncommitted code); results/summary.md, claims.md, README table
 	$(call timed,reproduce (PEG_BUDGET=$(PEG_BUDGET)), \
 	  if [ -z "$(NOTEBOOKS)" ]; then echo "no notebooks yet: nothing to run"; \
 	  else PEG_BUDGET=$(PEG_BUDGET) $(PY) -m peg_utils.repro run \
