@@ -150,7 +150,8 @@ def save_figure(fig, name: str, dpi: int = FIGURE_DPI) -> Path:
     if dpi < FIGURE_DPI:
         raise ValueError(f"figures are saved at >= {FIGURE_DPI} dpi, got {dpi}")
     folder = results_dir() / "figures"
-    atomic_write(folder / f"{name}.pdf", lambda fh: fig.savefig(fh, format="pdf", bbox_inches="tight"))
+    atomic_write(folder / f"{name}.pdf", lambda fh: fig.savefig(fh, format="pdf", bbox_inches="tight",
+                                                               metadata={"CreationDate": None}))  # same bytes per run
     return atomic_write(folder / f"{name}.png",
                         lambda fh: fig.savefig(fh, format="png", dpi=dpi, bbox_inches="tight"))
 
