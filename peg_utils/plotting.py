@@ -215,8 +215,9 @@ def learning_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], ax=None, t
             ax.plot(steps, seed_rates, lw=0.6, alpha=0.5, color=line.get_color())
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("training env steps")
+    ax.xaxis.set_major_formatter(mpl.ticker.EngFormatter(sep=""))  # 200k, not 200000 run into its neighbour
     ax.set_ylabel(ylabel)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.2))  # below the axes, off the data
     if title:
         ax.set_title(title, fontsize=10)
     return ax
