@@ -112,7 +112,7 @@ def build_claims(root: Path) -> Path:
              "| paper | claim | our evidence: metric = value [95% interval] (row verdict) | verdict |",
              "|---|---|---|---|"]
     for c in table:
-        note = f" {c['note']}." if c["note"] else ""
+        note = f" {c['note'][:1].upper()}{c['note'][1:]}." if c["note"] else ""
         lines.append(f"| {c['section']} | {c['statement']} | {c['evidence'] or '-'} | **{c['verdict']}**.{note} |")
     counts = {}
     for c in table:
