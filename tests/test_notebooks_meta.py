@@ -7,6 +7,8 @@ from pathlib import Path
 import pytest
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
+PACKAGE = Path(__file__).resolve().parents[1] / "peg_utils"
+PACKAGE_SOURCE = "\n".join(p.read_text() for p in sorted(PACKAGE.rglob("*.py")))
 EXPECTED = ["01_gridworld", "02_car2d", "03_mir_navigation", "04_driving_survey", "05_jigsaws"]  # paper sections
 
 
@@ -51,11 +53,12 @@ DECIMAL = re.compile(r"(?<![\w.])(?<!Sec\. )(?<!Secs\. )\d+\.\d+(?![\w.])")
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_markdown_numbers_come_from_the_notebook(path):
-    """A decimal number typed into a markdown cell must appear in an output (a result the notebook computed)
-    or in a code cell (an input it sets), so a stale number typed by hand fails here."""
+    """A decimal number typed into a markdown cell must appear in an output (a result the notebook computed),
+    in a code cell or in the package's source (an input: a setting, a design constant, a paper value), so a
+    stale result typed by hand fails here."""
     nb = cells(path)
-    known = "\n".join(t for c in nb for t in _texts(c)) + "\n".join("".join(c["source"]) for c in nb
-                                                                   if c["cell_type"] == "code")
+    known = "\n".join([*(t for c in nb for t in _texts(c)),
+                       *("".join(c["source"]) for c in nb if c["cell_type"] == "code"), PACKAGE_SOURCE])
     stale = [(k, m.group()) for k, c in enumerate(nb) if c["cell_type"] == "markdown"
              for m in DECIMAL.finditer("".join(c["source"])) if m.group() not in known]
     assert stale == [], "markdown numbers no output or code cell contains: (cell, number)"
