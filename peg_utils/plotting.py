@@ -55,25 +55,23 @@ def _crowded(edges, pos, bends, gap: float = 0.3) -> bool:
         for f, other in points.items():
             if f != e and np.linalg.norm(xy - other) < gap:
                 return True
-            if f != e and not set(e) & set(f):
-                p, q = np.asarray(pos[f[0]], float), np.asarray(pos[f[1]], float)
-                t = np.clip(np.dot(xy - p, q - p) / max(np.dot(q - p, q - p), 1e-12), 0.0, 1.0)
-                if bends[f] < 0.1 and np.linalg.norm(xy - (p + t * (q - p))) < gap / 2:
-                    return True
+            on_line = not set(e) & set(f) and bends[f] < 0.1  # a straight edge not sharing a node
+            if f != e and on_line and _segment_distance(xy, pos[f[0]], pos[f[1]]) < gap / 2:
+                return True
     return False
+
+
+def _segment_distance(xy, p, q) -> float:
+    """Distance from the point ``xy`` to the segment p-q."""
+    xy, p, q = (np.asarray(a, float) for a in (xy, p, q))
+    t = np.clip(np.dot(xy - p, q - p) / max(np.dot(q - p, q - p), 1e-12), 0.0, 1.0)
+    return float(np.linalg.norm(xy - (p + t * (q - p))))
 
 
 def _blocked(edge, pos, clearance: float = 0.3) -> bool:
     """Whether the straight segment of ``edge`` passes within ``clearance`` of another node."""
-    p, q = np.asarray(pos[edge[0]], float), np.asarray(pos[edge[1]], float)
-    d = q - p
-    for node, xy in pos.items():
-        if node in edge:
-            continue
-        t = np.clip(np.dot(np.asarray(xy) - p, d) / max(np.dot(d, d), 1e-12), 0.0, 1.0)
-        if np.linalg.norm(np.asarray(xy) - (p + t * d)) < clearance:
-            return True
-    return False
+    return any(_segment_distance(xy, pos[edge[0]], pos[edge[1]]) < clearance
+               for node, xy in pos.items() if node not in edge)
 
 
 def draw_dag(graph: PerformanceGraph | nx.DiGraph, ax=None, title: str | None = None,

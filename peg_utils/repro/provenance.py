@@ -11,11 +11,7 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
-
-def _root() -> Path:
-    from . import ROOT
-
-    return ROOT
+from . import ROOT, atomic_write
 
 
 def git_commit() -> str:
@@ -25,7 +21,7 @@ def git_commit() -> str:
     while it runs, which must not mark its own run as dirty.
     """
     def git(*args):
-        return subprocess.run(["git", *args], cwd=_root(), capture_output=True, text=True).stdout.strip()
+        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True).stdout.strip()
     commit = git("rev-parse", "--short", "HEAD") or "unknown"
     changed = git("status", "--porcelain", "--untracked-files=no", "--", ".",
                   ":!notebooks/*.ipynb", ":!results")
@@ -51,7 +47,7 @@ def _memory_gib() -> float | None:
 def direct_dependencies() -> list[str]:
     """The package names in requirements.in (the direct dependencies the lock resolves)."""
     names = []
-    for line in (_root() / "requirements.in").read_text().splitlines():
+    for line in (ROOT / "requirements.in").read_text().splitlines():
         line = line.split("#")[0].strip()
         if line:
             names.append(re.split(r"[\s<>=!~\[;]", line, maxsplit=1)[0])
@@ -72,7 +68,5 @@ def environment() -> dict:
 
 def write_environment(path: Path) -> Path:
     """Write `environment` as JSON to ``path`` (atomically)."""
-    from . import atomic_write
-
     data = (json.dumps(environment(), indent=1, sort_keys=True) + "\n").encode()
     return atomic_write(Path(path), lambda fh: fh.write(data))

@@ -140,7 +140,7 @@ def build_summary(root: Path | None = None) -> tuple[Path, Path, Path]:
             lines += ["", f"## {title}", ""] + _table(chosen, verdicts)
     text = "\n".join(lines) + "\n"
     md_path = atomic_write(root / "summary.md", lambda fh: fh.write(text.encode()))
-    return md_path, csv_path, build_claims(root)
+    return md_path, csv_path, build_claims(root, rows)
 
 
 README_START, README_END = "<!-- summary:start -->", "<!-- summary:end -->"

@@ -174,6 +174,8 @@ CRITERIA_LEGEND = ("TR: respect for tissue · SNH: suture/needle handling · TM:
                    "operation · P: overall performance · Q: quality of final product")
 #: How a pair of criteria compares in the paper's figure and in the learned graph, for `paper_edge_table`.
 AGREEMENT = ("matched", "reversed", "missing", "extra")
+#: What the learned graph has between the pair, per agreement: the edge itself, its reverse, or nothing.
+OURS = {"matched": "same", "reversed": "reversed", "missing": "none", "extra": "same"}
 
 
 def paper_edge_table(graph: PerformanceGraph, paper_edges: Iterable[tuple[str, str]],
@@ -182,18 +184,17 @@ def paper_edge_table(graph: PerformanceGraph, paper_edges: Iterable[tuple[str, s
     whether the paper and we have it (``ours``: same / reversed / none), the net mean difference of the
     ratings (its weight in the learned graph at eps = 0) and, given the bootstrap's ``present`` array,
     how often it finds the edge."""
-    specs, paper = list(graph.specs), {tuple(e) for e in paper_edges}
+    specs = list(graph.specs)
     net = graph.mean_graph - graph.mean_graph.T
     freq = boot.mean(axis=0) if boot is not None else np.full(net.shape, np.nan)
-    learned = {(specs[i], specs[j]) for i, j in zip(*np.nonzero(graph.adjacency > 0))}
+    found = compare_edges(graph, paper_edges)
+    status = {edge: name for name in AGREEMENT for edge in found[f"{name}_list"]}
     rows = []
-    for u, v in sorted(paper | {e for e in learned if e[::-1] not in paper}, key=lambda e: (specs.index(e[0]), e[1])):
+    for u, v in sorted(status, key=lambda e: (specs.index(e[0]), e[1])):
         i, j = specs.index(u), specs.index(v)
-        ours = "same" if (u, v) in learned else "reversed" if (v, u) in learned else "none"
-        status = ("matched" if ours == "same" else "reversed" if ours == "reversed" else "missing") \
-            if (u, v) in paper else "extra"
-        rows.append({"edge": f"{u} -> {v}", "paper": "yes" if (u, v) in paper else "no", "ours": ours,
-                     "status": status, "mean difference": float(net[i, j]), "bootstrap frequency": float(freq[i, j])})
+        rows.append({"edge": f"{u} -> {v}", "paper": "no" if status[u, v] == "extra" else "yes",
+                     "ours": OURS[status[u, v]], "status": status[u, v], "mean difference": float(net[i, j]),
+                     "bootstrap frequency": float(freq[i, j])})
     return pd.DataFrame(rows)
 
 
@@ -207,14 +208,15 @@ def plot_agreement(tables: Mapping[str, pd.DataFrame], specs, titles: Mapping[st
     colors = {"matched": "#c7e9c0", "reversed": "#d62728", "missing": "#ff7f0e", "extra": "#9467bd"}
     cmap = ListedColormap(["white", *colors.values()])
     fig, axes = plt.subplots(1, len(tables), figsize=(3.3 * len(tables), 3.6), squeeze=False)
+    index = {s: k for k, s in enumerate(specs)}
     for ax, (group, table) in zip(axes[0], tables.items()):
         grid = np.zeros((len(specs), len(specs)))
         for row in table.itertuples():
-            u, v = row.edge.split(" -> ")
-            grid[list(specs).index(u), list(specs).index(v)] = 1 + AGREEMENT.index(row.status)
+            u, v = (index[s] for s in row.edge.split(" -> "))
+            grid[u, v] = 1 + AGREEMENT.index(row.status)
             if row.status != "matched":
-                ax.text(list(specs).index(v), list(specs).index(u), row.status[0].upper(), ha="center",
-                        va="center", fontsize=9, fontweight="bold", color="white")
+                ax.text(v, u, row.status[0].upper(), ha="center", va="center", fontsize=9, fontweight="bold",
+                        color="white")
         ax.imshow(grid, cmap=cmap, vmin=0, vmax=len(AGREEMENT))
         ax.set_xticks(range(len(specs)), specs, fontsize=8)
         ax.set_yticks(range(len(specs)), specs, fontsize=8)
@@ -229,9 +231,14 @@ def plot_agreement(tables: Mapping[str, pd.DataFrame], specs, titles: Mapping[st
     return fig
 
 
+def criterion_ranks(means: pd.DataFrame, groups: Iterable[str] | None = None) -> pd.DataFrame:
+    """Per group (row of `mean_table`; default all): each criterion's rank by mean rating, 1 = best, ties
+    sharing the better rank."""
+    rows = means if groups is None else means.loc[list(groups)]
+    return rows[list(CRITERIA)].rank(axis=1, ascending=False, method="min").astype(int)
+
+
 def best_on(means: pd.DataFrame, criteria: Iterable[str], groups: Iterable[str] = ("E", "I", "N"),
             top: int = 2) -> pd.Series:
-    """Per group: whether every one of ``criteria`` ranks among its ``top`` best mean ratings (ties share the
-    better rank)."""
-    ranks = means.loc[list(groups), list(CRITERIA)].rank(axis=1, ascending=False, method="min")
-    return (ranks[list(criteria)] <= top).all(axis=1)
+    """Per group: whether every one of ``criteria`` ranks among its ``top`` best mean ratings (`criterion_ranks`)."""
+    return (criterion_ranks(means, groups)[list(criteria)] <= top).all(axis=1)
