@@ -52,8 +52,7 @@ reproduce: $(STAMP) ## run the notebooks at PEG_BUDGET (default full, in place; 
 	  if [ -z "$(NOTEBOOKS)" ]; then echo "no notebooks yet: nothing to run"; \
 	  else PEG_BUDGET=$(PEG_BUDGET) $(PY) -m peg_utils.repro run \
 	         $(if $(NOTEBOOK),--only $(NOTEBOOK)) $(NOTEBOOKS) && \
-	       PEG_BUDGET=$(PEG_BUDGET) $(PY) -m peg_utils.repro summary && \
-	       if [ "$(PEG_BUDGET)" = full ]; then $(PY) -m peg_utils.repro readme; fi; fi)
+	       PEG_BUDGET=$(PEG_BUDGET) $(PY) -m peg_utils.repro summary $(if $(filter full,$(PEG_BUDGET)),--readme); fi)
 
 bench: $(STAMP) ## benchmark learn_graph (speed-up vs the literal loop, memory); writes results/bench.json
 	$(call timed,bench, $(PY) -m peg_utils.bench)

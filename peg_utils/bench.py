@@ -18,8 +18,9 @@ import time
 
 import numpy as np
 
+from .io import atomic_write
 from .peglearn import TOL, learn_graph
-from .repro import ROOT, atomic_write, git_commit
+from .repro import ROOT, git_commit
 
 #: Scaling points (m, n); the last shows that working memory stays bounded at many specs (target:
 #: 4,096 x 1,000 under 1 GB peak RSS, Z and the interpreter included).

@@ -30,8 +30,8 @@ import numpy as np
 
 from . import __version__
 from .analysis import bootstrap_edges
+from .io import atomic_write, refuse_overwrite
 from .peglearn import learn_graph
-from .repro import atomic_write, refuse_overwrite
 from .stl import normalize
 
 ID_HEADERS = {"", "id", "demo", "name", "trial"}

@@ -104,28 +104,28 @@ def test_verdict_bounds_use_the_far_end_of_the_interval():
 def test_summary_marks_bounds(results):
     repro.write_metrics("02_y", [{"key": "t", "label": "time", "paper": 30.0, "reproduced": 4.0,
                                   "unit": "s", "bound": "upper"}])
-    md, _, _ = repro.build_summary()
+    md, *_ = repro.build_summary()
     assert "| 02_y | time (`t`) | < 30 | 4 | -26 | bound met |" in md.read_text()
     with pytest.raises(ValueError, match="bound"):
         repro.write_metrics("02_y", [{"key": "t", "label": "", "paper": 1, "reproduced": 1, "unit": "",
                                       "bound": "below"}])
 
 
-def test_update_readme_replaces_only_the_marked_block(results, tmp_path):
+def test_the_readme_block_is_replaced_with_the_summary_and_only_it(results, tmp_path):
     repro.write_metrics("03_z", [{"key": "k", "label": "K", "paper": 1.0, "reproduced": 1.0, "unit": ""}])
-    repro.build_summary()
     readme = tmp_path / "README.md"
     readme.write_text(f"intro\n{repro.README_START}\nold table\n{repro.README_END}\nafter\n")
-    repro.update_readme(readme)
+    written = repro.build_summary(readme=readme)
+    assert written[-1] == readme
     text = readme.read_text()
     assert text.startswith("intro\n") and text.endswith(f"{repro.README_END}\nafter\n")
     assert "old table" not in text and "| 03_z | " in text and "# The paper's claims" not in text
     assert "| Sec. 4.1, grid world |" in text  # the claims table, first
-    repro.update_readme(readme)
+    repro.build_summary(readme=readme)
     assert readme.read_text() == text  # idempotent
     readme.write_text("no markers\n")
     with pytest.raises(ValueError, match="summary:start"):
-        repro.update_readme(readme)
+        repro.build_summary(readme=readme)
 
 
 def test_committed_summary_matches_committed_metrics(tmp_path):
@@ -165,7 +165,7 @@ def test_a_failing_notebook_leaves_the_committed_one_untouched(results, tmp_path
     with pytest.raises(SystemExit, match="FAILED.*boom"):
         repro.run_notebooks([str(nb)])
     assert nb.read_bytes() == before
-    assert (results / "_failed" / "09_fails.ipynb").exists()  # the executed copy, for debugging
+    assert (results / "_failed" / "09_fails" / "09_fails.ipynb").exists()  # the executed copy, for debugging
 
 
 def test_a_successful_full_run_replaces_the_notebook_in_place(results, tmp_path, monkeypatch):
@@ -300,3 +300,146 @@ def test_a_progress_bar_leaves_one_final_line_under_the_harness(monkeypatch, cap
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 2
     assert lines[0].startswith("bootstrap: 3/3 it in ") and lines[1].startswith("training: 4/10 steps")
+
+
+# ---- nothing lost: a failed, interrupted or variant run leaves the committed results whole ----------
+
+def notebook_dir(tmp_path):
+    folder = tmp_path.parent / f"{tmp_path.name}-notebooks"  # beside the results folder, not in it
+    folder.mkdir(exist_ok=True)
+    return folder
+
+
+def committed_results(results):
+    """A committed-looking results folder: figures, a notebook's metrics and CSV, the machine record."""
+    (results / "figures").mkdir(parents=True)
+    (results / "figures" / "09_x.png").write_bytes(b"old png")
+    (results / "09_x").mkdir()
+    (results / "09_x" / "metrics.json").write_text('{"notebook": "09_x", "rows": []}\n')
+    (results / "09_x" / "runs.csv").write_text("seed,success\n0,1.0\n")
+    (results / "environment.json").write_text('{"cpu": "the committed machine"}\n')
+    return {p: p.read_bytes() for p in results.rglob("*") if p.is_file()}
+
+
+WRITES = ("from peg_utils import repro\nimport matplotlib\nmatplotlib.use('Agg')\nimport matplotlib.pyplot as plt\n"
+          "out = repro.results_dir() / '09_x'\nout.mkdir(parents=True, exist_ok=True)\n"
+          "(out / 'runs.csv').write_text('seed,success\\n0,0.0\\n')\n"
+          "repro.save_figure(plt.figure(), '09_x')\n"
+          "repro.write_metrics('09_x', [{'key': 'k', 'label': 'K', 'paper': 1, 'reproduced': 2, 'unit': ''}])")
+
+
+def test_a_run_that_fails_late_leaves_every_committed_file_byte_identical(results, tmp_path, monkeypatch):
+    monkeypatch.setenv("PEG_BUDGET", "full")
+    before = committed_results(results)
+    nb = make_notebook(notebook_dir(tmp_path) / "09_x.ipynb", ["x = 1", WRITES, "raise RuntimeError('late failure')"])
+    notebook = nb.read_bytes()
+    with pytest.raises(SystemExit, match="late failure"):
+        repro.run_notebooks([str(nb)])
+    assert {p: p.read_bytes() for p in results.rglob("*") if p.is_file() and "_failed" not in p.parts} == before
+    assert nb.read_bytes() == notebook
+    failed = results / "_failed" / "09_x"
+    assert json.loads((failed / "09_x" / "metrics.json").read_text())["rows"][0]["reproduced"] == 2
+    assert (failed / "figures" / "09_x.png").exists() and (failed / "09_x.ipynb").exists()
+    assert not list(results.glob("_staging-*"))
+
+
+def test_a_successful_run_replaces_the_committed_results_together(results, tmp_path, monkeypatch):
+    monkeypatch.setenv("PEG_BUDGET", "full")
+    committed_results(results)
+    nb = make_notebook(notebook_dir(tmp_path) / "09_x.ipynb", ["x = 1", WRITES])
+    repro.run_notebooks([str(nb)])
+    assert json.loads((results / "09_x" / "metrics.json").read_text())["rows"][0]["reproduced"] == 2
+    assert (results / "09_x" / "runs.csv").read_text() == "seed,success\n0,0.0\n"
+    assert (results / "figures" / "09_x.png").read_bytes()[:4] == b"\x89PNG"
+    assert json.loads((results / "environment.json").read_text())["cores"] >= 1  # this machine now
+    assert "outputs" in json.loads(nb.read_text())["cells"][1]
+    assert not list(results.glob("_staging-*")) and not list(nb.parent.glob(".*tmp"))
+
+
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
+def test_an_interrupted_run_leaves_every_committed_file_byte_identical(results, tmp_path, signame):
+    """Ctrl-C (or a kill) in the middle of a cell: the harness stops the kernel, keeps the partial
+    outputs in _failed/ and leaves every committed file as it was."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    before = committed_results(results)
+    started = notebook_dir(tmp_path) / "started"
+    nb = make_notebook(notebook_dir(tmp_path) / "09_x.ipynb", [
+        "x = 1", WRITES, f"import pathlib, time\npathlib.Path({str(started)!r}).touch()\ntime.sleep(120)"])
+    notebook = nb.read_bytes()
+    env = {**os.environ, "PEG_BUDGET": "full", "PEG_RESULTS_DIR": str(results), "MPLBACKEND": "Agg",
+           "PYTHONPATH": str(repro.ROOT)}
+    proc = subprocess.Popen([sys.executable, "-m", "peg_utils.repro", "run", str(nb)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    deadline = time.time() + 90
+    while not started.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert started.exists(), "the notebook never reached its long cell"
+    proc.send_signal(getattr(signal, signame))
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode != 0 and "interrupted" in out, out[-2000:]
+    assert {p: p.read_bytes() for p in results.rglob("*") if p.is_file() and "_failed" not in p.parts} == before
+    assert nb.read_bytes() == notebook
+    assert (results / "_failed" / "09_x" / "09_x" / "metrics.json").exists()
+    assert not list(results.glob("_staging-*"))
+
+
+def test_a_variant_run_writes_its_machine_record_with_its_results(results, tmp_path, monkeypatch):
+    monkeypatch.setenv("PEG_BUDGET", "full")
+    before = committed_results(results)
+    nb = make_notebook(notebook_dir(tmp_path) / "09_x.ipynb", [
+        "x = 1", "from peg_utils import repro\nrepro.use_results_variant('_synthetic', 'no licensed files here')",
+        WRITES])
+    repro.run_notebooks([str(nb)])
+    assert {p: p.read_bytes() for p in results.rglob("*") if p.is_file() and "_synthetic" not in p.parts} == before
+    variant = results / "_synthetic"
+    assert json.loads((variant / "environment.json").read_text())["cores"] >= 1
+    assert (variant / "09_x" / "metrics.json").exists() and (variant / "notebooks" / "09_x.ipynb").exists()
+
+
+# ---- summary: every row checked before anything is written -----------------------------------
+
+def test_metrics_refuse_non_finite_numbers_and_accept_an_explicit_missing_value(results):
+    row = {"key": "a", "label": "A", "paper": 0.8, "unit": "fraction"}
+    for bad in ({"reproduced": float("nan")}, {"reproduced": float("inf")}, {"reproduced": 0.5, "ci95": [0.1, np.nan]},
+                {"reproduced": 0.5, "ci95": [0.6, 0.4]}, {"reproduced": [1.0, float("nan")]}):
+        with pytest.raises(ValueError, match="'a': (reproduced|ci95)"):
+            repro.write_metrics("01_x", [{**row, **bad}])
+    assert not (results / "01_x").exists()
+    repro.write_metrics("01_x", [{**row, "reproduced": None}])
+    md, _, claims = repro.build_summary()
+    assert "| 01_x | A (`a`) | 0.8 | missing (no value recorded) | - | missing |" in md.read_text()
+
+
+@pytest.mark.parametrize("value", ["NaN", "Infinity", '"0.5"'])
+def test_a_tampered_metrics_file_fails_the_summary_before_anything_is_written(results, value, capsys):
+    from peg_utils.repro.claims import CLAIMS
+
+    key = CLAIMS[0].keys[0]  # a claim's evidence row
+    repro.write_metrics("01_x", [{"key": key, "label": "A", "paper": 0.8, "reproduced": 0.7, "unit": "fraction"}])
+    readme = results / "README.md"
+    readme.write_text(f"{repro.README_START}\n{repro.README_END}\n")
+    repro.build_summary(readme=readme)
+    before = {p: p.read_bytes() for p in results.rglob("*") if p.is_file()}
+    path = results / "01_x" / "metrics.json"
+    path.write_text(path.read_text().replace('"reproduced": 0.7', f'"reproduced": {value}'))
+    before[path] = path.read_bytes()
+    with pytest.raises(ValueError, match=key):
+        repro.build_summary(readme=readme)
+    with pytest.raises(SystemExit) as exc:
+        repro.main(["summary"])
+    assert exc.value.code == 2 and key in capsys.readouterr().err
+    assert {p: p.read_bytes() for p in results.rglob("*") if p.is_file()} == before
+
+
+def test_a_claim_with_a_missing_value_says_so(results):
+    from peg_utils.repro.claims import CLAIMS, claims_table
+
+    key = CLAIMS[0].keys[0]
+    repro.write_metrics("01_x", [{"key": key, "label": "A", "paper": 0.8, "reproduced": None, "unit": "fraction"}])
+    table = claims_table(repro.summary_rows(results))
+    assert table[0]["verdict"] == f"not run ({', '.join(CLAIMS[0].keys)} missing)"

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from peg_utils.repro import atomic_write, refuse_overwrite
+from peg_utils.io import atomic_write
 
 
 def wrap_angle(a):
@@ -76,15 +76,3 @@ def verify_files(folder, names, regenerate: str) -> None:
             raise ValueError(f"{file} differs from {path} ({size} bytes; the manifest records {expected['bytes']} "
                              f"bytes holding {expected['holds']}): it was truncated or edited. Run `{regenerate}` "
                              "or restore it with git")
-
-
-def replace_folder_files(folder, pattern: str, force: bool) -> Path:
-    """Make ``folder`` ready for a generator that rewrites all its ``pattern`` files: refuse if any
-    exists (unless ``force``), else create the folder and remove the old ones (none may go stale)."""
-    folder = Path(folder)
-    existing = sorted(folder.glob(pattern))
-    refuse_overwrite(existing, force)
-    folder.mkdir(parents=True, exist_ok=True)
-    for stale in existing:
-        stale.unlink()
-    return folder

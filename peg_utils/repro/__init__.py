@@ -13,8 +13,8 @@ notebook untouched), `summary` builds results/summary.md, `claims` results/claim
 Command line (used by ``make reproduce``)::
 
     python -m peg_utils.repro run [--only 03] notebooks/*.ipynb
-    python -m peg_utils.repro summary     # results/summary.md, summary.csv, claims.md
-    python -m peg_utils.repro readme      # the README's claims and timing block
+    python -m peg_utils.repro summary [--readme]   # results/summary.md, summary.csv, claims.md
+                                                   # (and the README's claims and timing block), together
 """
 
 from __future__ import annotations
@@ -22,10 +22,11 @@ from __future__ import annotations
 import json
 import os
 import random
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from ..io import atomic_write
 
 #: fast: CI (< 3 min per notebook); full: the committed results; paper: the paper's own training budgets
 #: where they exceed ours (notebook 03; other notebooks run their full budget), results to results/_paper/.
@@ -109,35 +110,6 @@ def seed_everything(seed: int) -> np.random.Generator:
     return np.random.default_rng(seed)
 
 
-_UMASK = os.umask(0)
-os.umask(_UMASK)
-
-
-def atomic_write(path: Path, write) -> Path:
-    """Write ``path`` through ``write(binary_file)`` into a temp file in the same folder, then rename
-    it over ``path``: a failed or interrupted write leaves the previous file whole and no temp file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give results the usual permissions
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
-def refuse_overwrite(paths, force: bool, how: str = "pass --force to overwrite") -> None:
-    """The one overwrite guard: unless ``force``, raise FileExistsError naming the first existing
-    path among ``paths`` and how many exist, with ``how`` as the fix."""
-    existing = [Path(p) for p in paths if p is not None and Path(p).exists()]
-    if existing and not force:
-        more = f" (and {len(existing) - 1} more)" if len(existing) > 1 else ""
-        raise FileExistsError(f"{existing[0]} exists{more}; {how}")
-
-
 #: Every figure is saved at this resolution (PNG) and as a PDF.
 FIGURE_DPI = 200
 
@@ -167,7 +139,35 @@ def _check_row(row: dict) -> dict:
         raise ValueError(f"metrics row {row['key']!r}: bound must be 'upper', 'lower' or absent")
     if row.get("kind") not in (None, "setup", "simulated"):
         raise ValueError(f"metrics row {row['key']!r}: kind must be 'setup', 'simulated' or absent")
+    for field in ("paper", "reproduced", "ci95", "n"):
+        if _has_non_finite(row.get(field)):
+            raise ValueError(f"metrics row {row['key']!r}: {field} is {row[field]!r}; a number must be finite "
+                             "(write null for a value that is missing, and the summary shows it as missing)")
+    if _is_number(row["paper"]) and not (row["reproduced"] is None or _is_number(row["reproduced"])):
+        raise ValueError(f"metrics row {row['key']!r}: reproduced is {row['reproduced']!r}; beside the paper's number "
+                         "it must be a number (or null for a missing value)")
+    ci = row.get("ci95")
+    if ci is not None and not (isinstance(ci, list | tuple | np.ndarray) and len(ci) == 2
+                               and all(_is_number(x) for x in ci) and ci[0] <= ci[1]):
+        raise ValueError(f"metrics row {row['key']!r}: ci95 must be [low, high] with low <= high, got {ci!r}")
     return row
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, int | float | np.integer | np.floating) and not isinstance(x, bool)
+
+
+def _has_non_finite(x) -> bool:
+    """Whether ``x`` is, or holds (in a list, tuple, dict or array), a NaN or an infinity."""
+    if isinstance(x, float | np.floating):
+        return not np.isfinite(x)
+    if isinstance(x, np.ndarray):
+        return x.dtype.kind == "f" and not np.isfinite(x).all()
+    if isinstance(x, list | tuple):
+        return any(_has_non_finite(v) for v in x)
+    if isinstance(x, dict):
+        return any(_has_non_finite(v) for v in x.values())
+    return False
 
 
 def stamp_commit() -> str:
@@ -203,7 +203,7 @@ def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = Non
            "runtime_s": None if runtime_s is None else round(float(runtime_s), 1),
            "git_commit": commit,
            "config": None if config is None else config_record(config), "rows": rows}
-    data = json.dumps(doc, indent=1, default=_json_default).encode() + b"\n"
+    data = json.dumps(doc, indent=1, default=_json_default, allow_nan=False).encode() + b"\n"
     return atomic_write(results_dir() / notebook / "metrics.json", lambda fh: fh.write(data))
 
 
@@ -239,9 +239,9 @@ def read_metrics(path: Path) -> dict:
 from .commands import main  # noqa: E402
 from .provenance import git_commit  # noqa: E402  (after the helpers it builds on)
 from .runner import run_notebooks  # noqa: E402
-from .summary import README_END, README_START, build_summary, summary_rows, update_readme, verdict  # noqa: E402
+from .summary import README_END, README_START, build_summary, readme_text, summary_rows, verdict  # noqa: E402
 
-__all__ = ["BUDGETS", "FIGURE_DPI", "ROOT", "MetricsError", "README_END", "README_START", "atomic_write", "budget",
-           "build_summary", "config_record", "git_commit", "main", "read_metrics", "refuse_overwrite", "results_dir",
+__all__ = ["BUDGETS", "FIGURE_DPI", "ROOT", "MetricsError", "README_END", "README_START", "budget",
+           "build_summary", "config_record", "git_commit", "main", "read_metrics", "results_dir",
            "run_notebooks", "save_figure", "seed_everything", "select_config", "stamp_commit", "summary_rows",
-           "update_readme", "use_results_variant", "verdict", "write_metrics"]
+           "readme_text", "use_results_variant", "verdict", "write_metrics"]

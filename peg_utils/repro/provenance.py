@@ -11,7 +11,8 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
-from . import ROOT, atomic_write
+from ..io import atomic_write
+from . import ROOT
 
 
 def git_commit() -> str:

@@ -9,7 +9,8 @@ import json
 import math
 from pathlib import Path
 
-from . import ROOT, atomic_write, read_metrics, results_dir
+from ..io import replace_files
+from . import read_metrics, results_dir
 
 #: Units of quantities on [0, 1] (success rates and their differences): their 95% interval is
 #: informative when its half-width is at most RATE_HALF_WIDTH; any other quantity's when it is at most
@@ -25,6 +26,8 @@ VERDICT_RULE = (
     "with neither gets *no interval*. Setup rows (design constants, equal by construction) and simulated rows "
     "(invented data) get no verdict. Each row's interval says what it covers (seeds, layouts, resamples).")
 GOOD, BAD, UNSURE = {"consistent", "equal", "bound met"}, {"differs", "bound missed"}, {"inconclusive"}
+#: The verdict of a result row whose value is recorded as missing (null): shown, never judged.
+MISSING = "missing"
 
 
 def _number(x) -> bool:
@@ -32,8 +35,13 @@ def _number(x) -> bool:
 
 
 def verdict(paper, reproduced, bound: str | None = None, ci95=None, unit: str = "", kind: str | None = None) -> str:
-    """The row verdict of `VERDICT_RULE`; '' when the paper or we give no scalar (or for setup/simulated rows)."""
-    if kind in ("setup", "simulated") or not (_number(paper) and _number(reproduced)):
+    """The row verdict of `VERDICT_RULE`; `MISSING` for a result recorded as missing (null) beside a paper
+    value; '' when the paper or we give no scalar (or for setup/simulated rows)."""
+    if kind in ("setup", "simulated"):
+        return ""
+    if reproduced is None and _number(paper):
+        return MISSING
+    if not (_number(paper) and _number(reproduced)):
         return ""
     lo, hi = (ci95 if ci95 is not None else (reproduced, reproduced))
     if bound == "upper":
@@ -65,6 +73,8 @@ def _fmt(v) -> str:
 def value_text(row: dict) -> str:
     """The reproduced value with its 95% interval, e.g. ``0.637 [0.351, 0.922]``."""
     ci = row.get("ci95")
+    if row["reproduced"] is None and _number(row["paper"]):
+        return "missing (no value recorded)"
     return _fmt(row["reproduced"]) + (f" [{_fmt(ci[0])}, {_fmt(ci[1])}]" if ci else "")
 
 
@@ -115,19 +125,17 @@ def _table(rows: list[dict], verdicts: bool) -> list[str]:
     return lines
 
 
-def build_summary(root: Path | None = None) -> tuple[Path, Path, Path]:
-    """Write ``summary.md``, ``summary.csv`` and ``claims.md`` under the results root from the metrics files."""
-    from .claims import build_claims
-
-    root = Path(root) if root else results_dir()
-    rows = summary_rows(root)
+def _csv_text(rows: list[dict]) -> str:
     buf = io.StringIO()
     cols = ["notebook", "key", "kind", "label", "paper", "reproduced", "ci95_lo", "ci95_hi", "difference", "verdict"]
     writer = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
     writer.writeheader()
     writer.writerows({**r, "ci95_lo": (r["ci95"] or [None])[0], "ci95_hi": (r["ci95"] or [None, None])[1]}
                      for r in rows)
-    csv_path = atomic_write(root / "summary.csv", lambda fh: fh.write(buf.getvalue().encode()))
+    return buf.getvalue()
+
+
+def _summary_text(rows: list[dict], root: Path) -> str:
     lines = ["# Paper vs reproduced, row by row", "",
              "Built from `*/metrics.json` by `python -m peg_utils.repro summary`; the claim-level verdicts are in "
              "`claims.md`. " + VERDICT_RULE, "", "## Wall time", ""]
@@ -138,27 +146,39 @@ def build_summary(root: Path | None = None) -> tuple[Path, Path, Path]:
         chosen = [r for r in rows if r["kind"] == kind]
         if chosen:
             lines += ["", f"## {title}", ""] + _table(chosen, verdicts)
-    text = "\n".join(lines) + "\n"
-    md_path = atomic_write(root / "summary.md", lambda fh: fh.write(text.encode()))
-    return md_path, csv_path, build_claims(root, rows)
+    return "\n".join(lines) + "\n"
+
+
+def build_summary(root: Path | None = None, readme: Path | None = None) -> list[Path]:
+    """Write ``summary.md``, ``summary.csv`` and ``claims.md`` under the results root (and, given
+    ``readme``, its generated block) from the metrics files, all together or none: every metrics file
+    is read and checked, and every text built, before the first file is replaced (`io.replace_files`).
+    Returns the paths written, in that order."""
+    from .claims import claims_text
+
+    root = Path(root) if root else results_dir()
+    rows = summary_rows(root)  # raises MetricsError, naming the file, before anything is written
+    claims = claims_text(rows)
+    texts = {root / "summary.md": _summary_text(rows, root), root / "summary.csv": _csv_text(rows),
+             root / "claims.md": claims}
+    if readme is not None:
+        texts[Path(readme)] = readme_text(Path(readme).read_text(), claims, rows, root, readme)
+    return replace_files(texts)
 
 
 README_START, README_END = "<!-- summary:start -->", "<!-- summary:end -->"
 
 
-def update_readme(readme: Path | None = None, root: Path | None = None) -> Path:
-    """Replace the block between the summary markers of README.md with the claims table (claims.md)
-    and the wall-time table: a function of the committed results only, so a run that changed no
-    metrics leaves README.md unchanged."""
-    readme = Path(readme) if readme else ROOT / "README.md"
-    root = Path(root) if root else results_dir()
-    text = readme.read_text()
+def readme_text(text: str, claims: str, rows: list[dict], root: Path, name="README.md") -> str:
+    """``text`` (a README) with the block between the summary markers replaced by the claims table
+    (``claims``, the text of claims.md) and the wall-time table: a function of the results only, so a
+    run that changed no metrics leaves the README unchanged."""
     if text.count(README_START) != 1 or text.count(README_END) != 1:
-        raise ValueError(f"{readme} needs exactly one {README_START} ... {README_END} block")
-    claims = (root / "claims.md").read_text().split("\n", 2)[2].strip()  # drop the title line
+        raise ValueError(f"{name} needs exactly one {README_START} ... {README_END} block")
     head, rest = text.split(README_START)
     tail = rest.split(README_END)[1]
-    body = "\n".join([README_START, "<!-- generated by `python -m peg_utils.repro readme` from results/ -->",
-                      claims, "", "Wall time per notebook at the full budget (every row, with its verdict, is in "
-                      "[`results/summary.md`](results/summary.md)):", "", *runtime_table(summary_rows(root), root), ""])
-    return atomic_write(readme, lambda fh: fh.write((head + body + README_END + tail).encode()))
+    body = "\n".join([README_START, "<!-- generated by `python -m peg_utils.repro summary --readme` from results/ -->",
+                      claims.split("\n", 2)[2].strip(), "",  # without the title line
+                      "Wall time per notebook at the full budget (every row, with its verdict, is in "
+                      "[`results/summary.md`](results/summary.md)):", "", *runtime_table(rows, root), ""])
+    return head + body + README_END + tail

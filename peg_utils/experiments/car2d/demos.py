@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from peg_utils.experiments.shared import record_files, replace_folder_files, verify_files
+from peg_utils.experiments.shared import record_files, verify_files
+from peg_utils.io import staged_folder
 from peg_utils.repro import ROOT
 
 from . import env as car2d
@@ -129,24 +130,22 @@ def save(demos: list[pd.DataFrame], out: Path, styles=STYLES, force: bool = Fals
     """Write the demos, their metadata and their STL scores under ``out``; refuse to overwrite."""
     from .experiment import score_demos
 
-    out = replace_folder_files(out, "demo_*.csv", force)
-    paths = []
-    for k, frame in enumerate(demos):
-        paths.append(out / f"demo_{k}.csv")
-        frame.to_csv(paths[-1], index=False, float_format="%.6g")
-    meta = {"dt": car2d.DT, "styles": [asdict(s) for s in styles],
-            "events": [d.attrs["event"] for d in demos], "lengths": [len(d) for d in demos]}
-    paths.append(out / "demos.json")
-    paths[-1].write_text(json.dumps(meta, indent=1) + "\n")
-    raw, normalised = score_demos(demos, names=[s.name for s in styles])
-    table = raw.add_suffix("_raw").join(normalised.add_suffix("_tanh"))
-    table.insert(0, "label", [s.label for s in styles])
-    paths.append(out / "scores.csv")
-    table.to_csv(paths[-1], index_label="demo", float_format="%.4f")
-    holds = {f"demo_{k}.csv": f"{len(d)} rows" for k, d in enumerate(demos)}
-    record_files(out, {**holds, "demos.json": f"{len(demos)} demos", "scores.csv": f"{len(table)} rows"},
-                 replace=True)
-    return paths
+    out = Path(out)
+    names = [f"demo_{k}.csv" for k in range(len(demos))] + ["demos.json", "scores.csv"]
+    with staged_folder(out, replaces="demo_*.csv", force=force) as stage:  # the old set stays whole on a failure
+        for k, frame in enumerate(demos):
+            frame.to_csv(stage / f"demo_{k}.csv", index=False, float_format="%.6g")
+        meta = {"dt": car2d.DT, "styles": [asdict(s) for s in styles],
+                "events": [d.attrs["event"] for d in demos], "lengths": [len(d) for d in demos]}
+        (stage / "demos.json").write_text(json.dumps(meta, indent=1) + "\n")
+        raw, normalised = score_demos(demos, names=[s.name for s in styles])
+        table = raw.add_suffix("_raw").join(normalised.add_suffix("_tanh"))
+        table.insert(0, "label", [s.label for s in styles])
+        table.to_csv(stage / "scores.csv", index_label="demo", float_format="%.4f")
+        holds = {f"demo_{k}.csv": f"{len(d)} rows" for k, d in enumerate(demos)}
+        record_files(stage, {**holds, "demos.json": f"{len(demos)} demos", "scores.csv": f"{len(table)} rows"},
+                     replace=True)
+    return [out / name for name in names]
 
 
 def load_demos(path: Path | str = DEMO_DIR) -> list[pd.DataFrame]:

@@ -28,7 +28,8 @@ import numpy as np
 import pandas as pd
 
 from peg_utils.experiments.shared import record_files, verify_files
-from peg_utils.repro import ROOT, refuse_overwrite
+from peg_utils.io import refuse_overwrite, staged_folder
+from peg_utils.repro import ROOT
 from peg_utils.stl import Spec, normalize, score_matrix
 
 from .env import DT, SIGNALS, SPEED_LIMIT, VEHICLE_LENGTH, WHEELBASE, HighwayEnv, Vehicle, lane_centre
@@ -166,12 +167,12 @@ def save(meta: pd.DataFrame, demos, out: Path, force: bool = False) -> list[Path
     out = Path(out)
     paths = [out / f"{d}.npz" for d in meta["demo_id"]] + [out / "index.csv"]
     refuse_overwrite(paths, force, "pass --force to regenerate")
-    out.mkdir(parents=True, exist_ok=True)
-    for path, demo in zip(paths, demos):
-        np.savez_compressed(path, **{c: demo[c].to_numpy(dtype=float) for c in COLUMNS})
-    meta.to_csv(paths[-1], index=False)
-    holds = {p.name: f"{len(d)} rows" for p, d in zip(paths, demos)}
-    record_files(out, {**holds, "index.csv": f"{len(meta)} rows"}, replace=True)
+    with staged_folder(out, replaces="*.npz") as stage:  # the new set replaces the old one whole, or not at all
+        for path, demo in zip(paths, demos):
+            np.savez_compressed(stage / path.name, **{c: demo[c].to_numpy(dtype=float) for c in COLUMNS})
+        meta.to_csv(stage / "index.csv", index=False)
+        holds = {p.name: f"{len(d)} rows" for p, d in zip(paths, demos)}
+        record_files(stage, {**holds, "index.csv": f"{len(meta)} rows"}, replace=True)
     return paths
 
 

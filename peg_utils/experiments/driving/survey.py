@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from peg_utils.io import atomic_write, refuse_overwrite
 from peg_utils.peglearn import rank_levels
-from peg_utils.repro import refuse_overwrite
 
 SPECS = ("phi1", "phi2", "phi3")
 SPEC_QUESTIONS = {"phi1": "the driver stays close to the lane centre",
@@ -144,12 +144,12 @@ def load_survey(source, correct_answer: str = ATTENTION_ANSWER, drop_failed: boo
 
 
 def save_survey(df: pd.DataFrame, path, overwrite: bool = False) -> Path:
-    """Validate and write a survey as CSV in `COLUMNS` order; refuses to overwrite unless asked."""
+    """Validate and write a survey as CSV in `COLUMNS` order, atomically (a failed write leaves the old
+    file whole); refuses to overwrite unless asked."""
     path = Path(path)
     refuse_overwrite([path], overwrite, "pass overwrite=True to replace it")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    validate_survey(df)[list(COLUMNS)].to_csv(path, index=False)
-    return path
+    text = validate_survey(df)[list(COLUMNS)].to_csv(index=False)
+    return atomic_write(path, text.encode())
 
 
 #: Seed of the committed simulated study (data/survey/simulated_study.csv): the paper's survey date,

@@ -23,6 +23,7 @@ Files: ``data/demos/grid/grid{N}_p{p}.npz`` (schema in ``data/demos/grid/README.
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
 import time
 from dataclasses import dataclass
@@ -31,8 +32,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from peg_utils.experiments.shared import record_files, verify_files
-from peg_utils.repro import ROOT, refuse_overwrite
+from peg_utils.experiments.shared import MANIFEST, record_files, verify_files
+from peg_utils.io import refuse_overwrite, staged_folder
+from peg_utils.repro import ROOT
 from peg_utils.stl import Spec, score_matrix
 
 from .env import N_ACTIONS, GridWorldEnv, bfs_distances
@@ -166,10 +168,24 @@ def path(size: int, p: float, root: Path | None = None, layout: int = 0) -> Path
 
 
 def save(demos: GridDemos, file: Path, force: bool = False) -> Path:
-    """Write demonstrations to ``file`` (npz); refuses to overwrite unless ``force``."""
+    """Write demonstrations to ``file`` (npz) and its manifest entry, together (a failed write leaves
+    both as they were); refuses to overwrite unless ``force``."""
     file = Path(file)
     refuse_overwrite([file], force, "pass --force (force=True) to overwrite it")
-    file.parent.mkdir(parents=True, exist_ok=True)
+    with staged_folder(file.parent) as stage:
+        _keep_manifest(file.parent, stage)
+        _write(demos, stage / file.name)
+        record_files(stage, {file.name: f"{len(demos.states)} demos"})
+    return file
+
+
+def _keep_manifest(folder: Path, stage: Path) -> None:
+    """Start the staged manifest from the folder's, so the entries of the other files are kept."""
+    if (folder / MANIFEST).exists():
+        shutil.copyfile(folder / MANIFEST, stage / MANIFEST)
+
+
+def _write(demos: GridDemos, file: Path) -> None:
     env = demos.env
     offsets = np.cumsum([0] + [len(s) for s in demos.states])
     np.savez_compressed(
@@ -178,8 +194,6 @@ def save(demos: GridDemos, file: Path, force: bool = False) -> Path:
         actions=np.concatenate(demos.actions), offsets=offsets, demonstrator=np.array(demos.demonstrators),
         Z=demos.Z.to_numpy(), spec_names=np.array(SPEC_NAMES),
         spec_formulas=np.array([s.formula for s in grid_specs(env.T_goal)]))
-    record_files(file.parent, {file.name: f"{len(demos.states)} demos"})
-    return file
 
 
 def load(size: int, p: float, root: Path | None = None, layout: int = 0) -> GridDemos:
@@ -221,12 +235,16 @@ def main(argv=None) -> int:
     except FileExistsError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
-    for n, p, k, layout, file in todo:
-        start = time.perf_counter()
-        demos = generate(n, p, rounds=k, layout=layout)
-        save(demos, file, force=args.force)
-        print(f"wrote {file} ({len(demos.states)} demos, {demos.success.mean():.0%} reach the goal, "
-              f"{time.perf_counter() - start:.1f} s)")
+    with staged_folder(args.out) as stage:  # every file replaced together at the end, or none
+        _keep_manifest(args.out, stage)
+        for n, p, k, layout, file in todo:
+            start = time.perf_counter()
+            demos = generate(n, p, rounds=k, layout=layout)
+            _write(demos, stage / file.name)
+            record_files(stage, {file.name: f"{len(demos.states)} demos"})
+            print(f"made {file.name} ({len(demos.states)} demos, {demos.success.mean():.0%} reach the goal, "
+                  f"{time.perf_counter() - start:.1f} s)")
+    print(f"wrote {len(todo)} files to {args.out}")
     return 0
 
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from peg_utils.repro import refuse_overwrite
+from peg_utils.io import atomic_write, refuse_overwrite
 
 TASKS = ("Knot_Tying", "Needle_Passing", "Suturing")
 CRITERIA = ("TR", "SNH", "TM", "FO", "P", "Q")
@@ -174,12 +174,11 @@ def format_meta_file(df: pd.DataFrame, header: str | None = None) -> str:
 
 
 def write_meta_file(df: pd.DataFrame, path, header: str | None = None, overwrite: bool = False) -> Path:
-    """Write `format_meta_file(df, header)` to ``path``; refuses to replace a file unless overwrite."""
+    """Write `format_meta_file(df, header)` to ``path`` atomically (a failed write leaves the old file
+    whole); refuses to replace a file unless overwrite."""
     path = Path(path)
     refuse_overwrite([path], overwrite, "pass overwrite=True (or --force) to replace it")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_bytes(format_meta_file(df, header).encode("utf-8"))
-    return path
+    return atomic_write(path, format_meta_file(df, header).encode("utf-8"))
 
 
 @dataclass(frozen=True)

@@ -29,8 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from peg_utils.experiments.shared import record_files, replace_folder_files, verify_files
-from peg_utils.repro import ROOT, refuse_overwrite
+from peg_utils.experiments.shared import record_files, verify_files
+from peg_utils.io import refuse_overwrite, staged_folder
+from peg_utils.repro import ROOT
 
 from .env import DT, MirNavEnv
 
@@ -122,22 +123,23 @@ def select_demos(checkpoints: list[tuple[int, Path]], n_per_kind: int = N_PER_KI
 
 def save(demos: list[dict], out: Path, meta: dict, force: bool = False) -> list[Path]:
     """Write ``demo_<k>.npz`` and ``demos.json`` under ``out``; refuse to overwrite without ``force``."""
-    out = replace_folder_files(out, "demo_*.npz", force)
+    out = Path(out)
     paths, index = [], []
-    for k, d in enumerate(demos):
-        paths.append(out / f"demo_{k:02d}.npz")
-        np.savez_compressed(paths[-1], states=d["states"], actions=d["actions"], pose=d["pose"],
-                            time=np.round(np.arange(len(d["states"])) * DT, 10).astype(np.float32),
-                            start_pose=d["start_pose"], goal=d["goal"], obstacles=d["obstacles"],
-                            outcome=np.array(d["outcome"]), seed=d["seed"],
-                            checkpoint_steps=d["checkpoint_steps"])
-        index.append({"file": paths[-1].name, "outcome": d["outcome"], "length": len(d["states"]),
-                      "seed": d["seed"], "checkpoint_steps": d["checkpoint_steps"]})
-    paths.append(out / "demos.json")
-    paths[-1].write_text(json.dumps({**meta, "dt": DT, "state_names": list(STATE_NAMES), "demos": index},
-                                    indent=1) + "\n")
-    record_files(out, {**{e["file"]: f"{e['length']} states" for e in index}, "demos.json": f"{len(index)} demos"},
-                 replace=True)
+    with staged_folder(out, replaces="demo_*.npz", force=force) as stage:  # the old set stays whole on a failure
+        for k, d in enumerate(demos):
+            paths.append(out / f"demo_{k:02d}.npz")
+            np.savez_compressed(stage / paths[-1].name, states=d["states"], actions=d["actions"], pose=d["pose"],
+                                time=np.round(np.arange(len(d["states"])) * DT, 10).astype(np.float32),
+                                start_pose=d["start_pose"], goal=d["goal"], obstacles=d["obstacles"],
+                                outcome=np.array(d["outcome"]), seed=d["seed"],
+                                checkpoint_steps=d["checkpoint_steps"])
+            index.append({"file": paths[-1].name, "outcome": d["outcome"], "length": len(d["states"]),
+                          "seed": d["seed"], "checkpoint_steps": d["checkpoint_steps"]})
+        paths.append(out / "demos.json")
+        (stage / "demos.json").write_text(json.dumps({**meta, "dt": DT, "state_names": list(STATE_NAMES),
+                                                      "demos": index}, indent=1) + "\n")
+        record_files(stage, {**{e["file"]: f"{e['length']} states" for e in index},
+                             "demos.json": f"{len(index)} demos"}, replace=True)
     return paths
 
 

@@ -345,6 +345,7 @@ def test_reproduce_without_the_licensed_files_leaves_the_committed_real_data_res
     shutil.copy(NOTEBOOK, repo / "notebooks" / NOTEBOOK.name)
     shutil.copytree(ROOT / "results" / "05_jigsaws", repo / "results" / "05_jigsaws")
     shutil.copytree(ROOT / "results" / "figures", repo / "results" / "figures")
+    shutil.copy(ROOT / "results" / "environment.json", repo / "results" / "environment.json")  # the machine record
     committed = {p: p.read_bytes() for p in [*(repo / "results").rglob("*"), repo / "notebooks" / NOTEBOOK.name]
                  if p.is_file()}
     env = {k: v for k, v in os.environ.items() if k not in ("JIGSAWS_DIR", "PEG_RESULTS_DIR", "PEG_RESULTS_VARIANT")}
@@ -359,6 +360,8 @@ def test_reproduce_without_the_licensed_files_leaves_the_committed_real_data_res
     doc = json.loads((synthetic / "05_jigsaws" / "metrics.json").read_text())
     assert doc["rows"] and all(r["kind"] == "simulated" for r in doc["rows"])
     assert (synthetic / "notebooks" / NOTEBOOK.name).exists() and list((synthetic / "figures").glob("05_*.png"))
+    assert json.loads((synthetic / "environment.json").read_text())["cores"] >= 1  # its own machine record
+    assert not list((repo / "results").glob("_staging-*"))
 
 
 def test_a_real_file_with_another_trial_count_than_the_release_is_refused_unless_asked(tmp_path):
