@@ -4,12 +4,14 @@ and whether two graphs order the specifications alike."""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
 
-from .peglearn import PerformanceGraph, learn_graph, local_graph, reduce_graph
+from .peglearn import TOL, WORK_BYTES, PerformanceGraph, learn_graph, reduce_graph
+from .progress import progress as bar
 
 
 @dataclass(frozen=True)
@@ -30,9 +32,9 @@ class EdgeBootstrap:
     present: np.ndarray
     seed: int | None
 
-    @property
+    @functools.cached_property
     def frequency(self) -> np.ndarray:
-        """(n, n): the fraction of resamples with edge i -> j."""
+        """(n, n): the fraction of resamples with edge i -> j (computed once)."""
         return self.present.mean(axis=0)
 
     @property
@@ -47,13 +49,15 @@ class EdgeBootstrap:
 
 
 def bootstrap_edges(Z, eps: float = 0.0, n_resamples: int = 1000, seed=0, clusters=None,
-                    specs=None) -> EdgeBootstrap:
+                    specs=None, progress: bool | None = None) -> EdgeBootstrap:
     """Learn the graph on ``n_resamples`` bootstrap resamples of the rows (demonstrations) of Z.
 
-    Vectorised and identical to `learn_graph` on each resample: Alg. 1 runs once per row; a
-    resample's mean graph (Alg. 2, lines 2-3) is the count-weighted mean of its rows' local graphs;
-    the reduction (lines 4-8) runs on all resamples at once. 1000 resamples of 40 x 6 take a few
-    milliseconds.
+    Vectorised and identical to `learn_graph` on each resample (up to float rounding, far inside
+    the 1e-9 tolerance): a resample's mean graph (Alg. 2, lines 2-3) is the count-weighted mean of
+    its rows' local graphs (Alg. 1), summed pair by pair as in `learn_graph`, as one matrix product
+    over a block of resamples; the reduction (lines 4-8) runs on the block at once. Blocks of
+    resamples and chunks of rows are sized so that the working memory stays near `WORK_BYTES` for
+    any m, n and number of resamples (the result, one bool per resample and ordered pair, aside).
 
     Parameters
     ----------
@@ -61,11 +65,15 @@ def bootstrap_edges(Z, eps: float = 0.0, n_resamples: int = 1000, seed=0, cluste
     eps : float
     n_resamples : int
     seed : int or numpy Generator
-        Resample b draws its rows from ``numpy.random.default_rng(seed).integers(0, m, (n_resamples, m))[b]``.
+        Resample b draws its rows (or clusters) as the b-th of ``n_resamples`` successive
+        ``rng.integers(0, k, size=k)`` calls, ``rng = numpy.random.default_rng(seed)`` (the same
+        numbers as one ``rng.integers(0, k, (n_resamples, k))``).
     clusters : array-like of length m, optional
         Resample whole clusters (e.g. raters or surgeons) with replacement instead of single rows.
     specs : sequence of str, optional
         Spec names, as for `learn_graph`.
+    progress : bool, optional
+        Show a progress bar over the blocks; default: when there is more than one block.
 
     Returns
     -------
@@ -85,12 +93,39 @@ def bootstrap_edges(Z, eps: float = 0.0, n_resamples: int = 1000, seed=0, cluste
         _, inverse = np.unique(labels, return_inverse=True)
         k = int(inverse.max()) + 1
     rng = np.random.default_rng(seed)
-    picks = rng.integers(0, k, size=(n_resamples, k)) + k * np.arange(n_resamples)[:, None]
-    counts = np.bincount(picks.ravel(), minlength=n_resamples * k).reshape(n_resamples, k)[:, inverse]
-    local = np.stack([local_graph(row, graph.eps) for row in arr]).reshape(m, n * n)
-    mean = (counts @ local / counts.sum(axis=1, keepdims=True)).reshape(n_resamples, n, n)
+    block = int(max(1, min(n_resamples, WORK_BYTES // (8 * (3 * n * n + m)))))
+    starts = range(0, int(n_resamples), block)
+    present = np.empty((int(n_resamples), n, n), dtype=bool)
+    show = len(starts) > 1 if progress is None else progress
+    for start in bar(starts, desc="bootstrap", unit="blocks", disable=not show):
+        size = min(block, int(n_resamples) - start)
+        counts = np.stack([np.bincount(rng.integers(0, k, size=k), minlength=k)[inverse] for _ in range(size)])
+        mean = _weighted_mean_graphs(arr, graph.eps, counts.astype(float))
+        present[start:start + size] = reduce_graph(mean, graph.eps) > 0
     given = int(seed) if isinstance(seed, int | np.integer) else None
-    return EdgeBootstrap(graph, reduce_graph(mean, graph.eps) > 0, given)
+    return EdgeBootstrap(graph, present, given)
+
+
+def _weighted_mean_graphs(Z: np.ndarray, eps: float, weights: np.ndarray) -> np.ndarray:
+    """(B, n, n): for each row of ``weights`` (B, m), the weighted mean of the rows' local graphs.
+
+    The same pair-by-pair sums as `learn_graph`'s mean graph (spec i against every j > i), each a
+    product with the weights, over chunks of rows sized to keep the temporaries near `WORK_BYTES`.
+    """
+    m, n = Z.shape
+    threshold = eps - TOL
+    chunk = max(1, WORK_BYTES // (3 * 8 * n))
+    total = np.zeros((len(weights), n, n))
+    for start in range(0, m, chunk):
+        Zt = np.ascontiguousarray(Z[start:start + chunk].T)  # (n, rows)
+        W = np.ascontiguousarray(weights[:, start:start + chunk].T)  # (rows, B)
+        for i in range(n - 1):
+            D = Zt[i + 1:] - Zt[i]
+            if threshold > 0:  # differences below eps are no edge either way (Alg. 1, line 8)
+                D = np.where(np.abs(D) >= threshold, D, 0.0)
+            total[:, i + 1:, i] += (np.maximum(D, 0.0) @ W).T
+            total[:, i, i + 1:] -= (np.minimum(D, 0.0) @ W).T
+    return total / weights.sum(axis=1)[:, None, None]
 
 
 def compare_edges(learned, reference) -> dict:

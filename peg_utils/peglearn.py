@@ -150,11 +150,12 @@ def _raise_overflow(Z: np.ndarray, total: np.ndarray, specs: Sequence[str]):
 def reduce_graph(mean_graph: np.ndarray, eps: float = 0.0) -> np.ndarray:
     """Reduce the mean graph G' to a weighted DAG (Alg. 2, lines 4-8).
 
-    ``G[i, j] = max(0, G'[i, j] - G'[j, i])``, set to 0 when below eps. Works on a stack of
-    mean graphs (..., n, n) too, e.g. one per bootstrap resample.
+    ``G[i, j] = max(0, G'[i, j] - G'[j, i])``, set to 0 when below eps, and (at eps = 0) when within
+    TOL of 0: a tie on paper (equal means) is no edge, whatever the float rounding of the two sums.
+    Works on a stack of mean graphs (..., n, n) too, e.g. one per bootstrap resample.
     """
     net = np.maximum(0.0, mean_graph - np.swapaxes(mean_graph, -1, -2))
-    net[net < _check_eps(eps) - TOL] = 0.0
+    net[(net < _check_eps(eps) - TOL) | (net <= TOL)] = 0.0
     return net
 
 
@@ -249,8 +250,10 @@ class PerformanceGraph:
         ------
         ValueError
             An edge names an unknown spec, is a self-loop or is repeated, a weight is not
-            positive, or the edges form a cycle.
+            positive or is below eps (Alg. 2 would drop it, so the graph could not be saved and
+            loaded back), or the edges form a cycle.
         """
+        eps = _check_eps(eps)
         names = _check_specs(specs, len(specs))
         index = {s: i for i, s in enumerate(names)}
         A = np.zeros((len(names), len(names)))
@@ -261,11 +264,14 @@ class PerformanceGraph:
             if u == v or A[index[u], index[v]]:
                 raise ValueError(f"edge ({u}, {v}) is a self-loop or given twice")
             weight = float(w[0]) if w else 1.0
-            if not (np.isfinite(weight) and weight > 0):
+            if not (np.isfinite(weight) and weight > TOL):
                 raise ValueError(f"edge ({u}, {v}) needs a positive weight, got {weight}")
+            if weight < eps - TOL:
+                raise ValueError(f"edge ({u}, {v}) has weight {weight}, below eps = {eps}: a graph keeps only "
+                                 f"edges of weight >= eps (Alg. 2); give it a weight >= {eps}, or a smaller eps")
             A[index[u], index[v]] = weight
         dag_weights(A)  # raises on a cycle
-        return cls(names, _check_eps(eps), A, A)
+        return cls(names, eps, A, A)
 
     def edge_set(self) -> set[tuple[str, str]]:
         """The edges as a set of ``(u, v)`` spec-name pairs."""

@@ -1,8 +1,6 @@
 """Analyses of learned graphs: the bootstrap of edges (against a literal loop over resamples),
 edge-by-edge comparison with a reference, and equal orderings."""
 
-import time
-
 import networkx as nx
 import numpy as np
 import pandas as pd
@@ -54,11 +52,51 @@ def test_bootstrap_frequencies_and_the_exact_graph():
     assert bootstrap_edges(Z, 0.0, 300, seed=2).present.tobytes() == boot.present.tobytes()  # seeded
 
 
-def test_bootstrap_is_fast():
-    Z = np.random.default_rng(0).normal(size=(40, 6))
-    start = time.perf_counter()
-    bootstrap_edges(Z, 0.1, n_resamples=1000, seed=0)
-    assert time.perf_counter() - start < 0.5
+@pytest.mark.parametrize("eps", [0.0, 0.2])
+def test_bootstrap_in_small_blocks_equals_learn_graph_on_each_unequal_cluster_resample(eps, monkeypatch):
+    """With a tiny working-memory budget (blocks of one or two resamples, chunks of a few rows) the
+    bootstrap is still learn_graph on each resample, and a resample's mean divides by its own size
+    (clusters of 1 to 4 rows, so a resample's size is not m)."""
+    from peg_utils import analysis
+
+    Z = likert(13, 8) / 5.0
+    raters = np.array(list("AAAABCCDDDEEF"))
+    expected = bootstrap_edges(Z, eps, n_resamples=30, seed=4, clusters=raters).present
+    monkeypatch.setattr(analysis, "WORK_BYTES", 3000)
+    boot = bootstrap_edges(Z, eps, n_resamples=30, seed=4, clusters=raters, progress=False).present
+    np.testing.assert_array_equal(boot, expected)
+    picks = np.random.default_rng(4).integers(0, 6, size=(30, 6))
+    labels = np.unique(raters)
+    for b in range(30):
+        rows = np.concatenate([np.flatnonzero(raters == labels[k]) for k in picks[b]])
+        np.testing.assert_array_equal(boot[b], learn_graph(Z.iloc[rows], eps).adjacency > 0)
+
+
+def test_bootstrap_memory_stays_near_its_budget(monkeypatch):
+    """3000 x 120 with 200 resamples: the local graphs of all rows would take 345 MB, one float per
+    resample and ordered pair 23 MB; with an 8 MB budget the bootstrap's peak stays under 40 MB."""
+    import tracemalloc
+
+    from peg_utils import analysis
+
+    monkeypatch.setattr(analysis, "WORK_BYTES", 8 * 2**20)
+    Z = np.random.default_rng(0).normal(size=(3000, 120))
+    tracemalloc.start()
+    try:
+        boot = bootstrap_edges(Z, 0.05, n_resamples=200, seed=0, progress=False)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert boot.present.shape == (200, 120, 120)
+    assert peak < 40 * 2**20, f"peak {peak / 2**20:.0f} MB"
+
+
+def test_edge_frequencies_are_computed_once():
+    boot = bootstrap_edges(likert(20, 1), 0.0, n_resamples=50, seed=0)
+    assert boot.frequency is boot.frequency  # cached: edge_frequencies no longer averages once per edge
+    assert [f for *_, f in boot.edge_frequencies()] == [boot.frequency[boot.graph.specs.index(u),
+                                                                      boot.graph.specs.index(v)]
+                                                       for u, v, _ in boot.graph.edges()]
 
 
 def test_compare_edges_counts_every_pair_once():

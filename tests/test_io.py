@@ -204,9 +204,9 @@ def test_metrics_and_summary_on_a_full_disk(tmp_path, monkeypatch):
     rows = [{"key": f"k{i}", "label": "x" * 200, "paper": 1.0, "reproduced": 1.0, "unit": ""} for i in range(20)]
     repro.write_metrics("01_x", rows)
     repro.build_summary()
-    check_full_disk(tmp_path / "results", f"""
+    check_full_disk(tmp_path / "results", """
         from peg_utils import repro
-        rows = [{{"key": f"k{{i}}", "label": "y" * 200, "paper": 1.0, "reproduced": 2.0, "unit": ""}}
+        rows = [{"key": f"k{i}", "label": "y" * 200, "paper": 1.0, "reproduced": 2.0, "unit": ""}
                 for i in range(20)]
         repro.write_metrics("01_x", rows)""")
     check_full_disk(tmp_path / "results", """

@@ -241,6 +241,39 @@ def test_from_edges_rejects_bad_edges(edges, match):
         PerformanceGraph.from_edges(["a", "b"], edges)
 
 
+def test_from_edges_refuses_weights_below_eps_so_every_graph_it_builds_loads_back():
+    with pytest.raises(ValueError, match="weight 0.05, below eps = 0.1"):
+        PerformanceGraph.from_edges(["a", "b", "c"], [("a", "b", 0.05), ("b", "c", 1.0)], eps=0.1)
+    g = PerformanceGraph.from_edges(["a", "b", "c"], [("a", "b", 0.1), ("b", "c")], eps=0.1)  # = eps: kept
+    assert PerformanceGraph.from_dict(g.to_dict()) == g
+
+
+@given(st.integers(2, 6), st.integers(0, 10_000), st.floats(0.0, 1.0))
+def test_every_graph_from_edges_survives_to_dict_and_from_dict(n, seed, eps):
+    rng = np.random.default_rng(seed)
+    names = [f"s{k}" for k in range(n)]
+    pairs = [(names[i], names[j], float(rng.uniform(0, 2))) for i in range(n) for j in range(i + 1, n)
+             if rng.random() < 0.5]
+    try:
+        g = PerformanceGraph.from_edges(names, pairs, eps=eps)
+    except ValueError as err:
+        assert "below eps" in str(err)
+        return
+    assert PerformanceGraph.from_dict(g.to_dict()) == g
+
+
+def test_a_tie_is_no_edge_whatever_the_rounding_at_eps_0():
+    """Likert ratings divided by 5: a tied pair's two sums round differently (net 2.8e-17), which
+    must not make an edge."""
+    Z = np.random.default_rng(8).integers(1, 6, size=(13, 6)) / 5.0
+    g = learn_graph(Z, 0.0)
+    net = g.mean_graph - g.mean_graph.T
+    ties = (np.abs(net) < 1e-9) & (net != 0)
+    assert ties.any(), "the example needs a tie that rounds to a non-zero net weight"
+    assert not (g.adjacency[ties] > 0).any()
+    assert (reduce_graph(np.array([[0.0, 0.3 + 1e-16], [0.3, 0.0]]), 0.0) == 0).all()
+
+
 def test_graphs_compare_by_value_and_their_arrays_are_read_only():
     Z = [[1.0, 0.5, 0.2], [0.9, 0.6, 0.1]]
     g, h = learn_graph(Z, 0.1), learn_graph(np.array(Z), 0.1)
