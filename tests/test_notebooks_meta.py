@@ -71,3 +71,19 @@ def test_committed_outputs_hold_no_progress_widgets_or_update_streams(path):
         for o in c.get("outputs", []):
             assert "application/vnd.jupyter.widget-view+json" not in o.get("data", {}), f"cell {k}: a widget"
             assert "\r" not in "".join(o.get("text", "")), f"cell {k}: a stream of progress updates"
+
+
+#: Text that differs from run to run of the same code: a memory address, a temp folder's random name.
+RUN_DEPENDENT = re.compile(r" at 0x[0-9A-Fa-f]{6,}|/tmp/[\w.-]*(?:tmp|pytest)[\w-]*|_staging-\w+")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_committed_outputs_hold_no_run_dependent_strings(path):
+    """Two runs of the same commit give the same outputs, so none may print an object's address."""
+    found = [(k, m.group()) for k, c in enumerate(cells(path)) for t in _texts(c) for m in RUN_DEPENDENT.finditer(t)]
+    assert found == [], "run-dependent text in outputs: (cell, text)"
+
+
+def test_the_run_dependent_check_can_fail():
+    assert RUN_DEPENDENT.search("Generator(PCG64) at 0x7F6D877312A0")
+    assert RUN_DEPENDENT.search("wrote /tmp/results/_staging-abc123/figures/x.png")

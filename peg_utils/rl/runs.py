@@ -3,8 +3,10 @@
 `run_parallel(fn, items)` calls ``fn(item)`` for every item and returns the results in the order of
 ``items``. Locally it uses joblib's loky backend with one worker per core. With a Dask scheduler
 address (argument ``scheduler`` or the environment variable ``PEG_DASK_SCHEDULER``, e.g.
-``tcp://10.0.0.5:8786``) the same calls go to that cluster through joblib's ``dask`` backend, with no
-change to the code that calls it. Workers must be able to import ``peg_utils`` (same environment).
+``tcp://10.0.0.5:8786``) each call is a task on that cluster (``Client.submit``: every task goes to
+the cluster's workers, however few), with no change to the code that calls it; a task whose worker
+dies is retried by the scheduler a bounded number of times and then reported by name (`JobError`), and
+no wait is without a timeout. Workers must be able to import ``peg_utils`` (same environment).
 
 A success rate measured over a few training seeds varies from seed to seed far more than its
 binomial interval over test episodes says, so every success rate the notebooks report over seeds
@@ -13,8 +15,8 @@ uses the t-interval of the per-seed rates (`mean_ci`, `seed_summary`), which cov
 
 from __future__ import annotations
 
-import contextlib
 import os
+import uuid
 from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
@@ -22,26 +24,71 @@ import pandas as pd
 from scipy import stats
 
 SCHEDULER_VARIABLE = "PEG_DASK_SCHEDULER"
+#: Seconds to wait for the next result before reporting the jobs still running (env ``PEG_JOB_TIMEOUT``):
+#: far above the longest job here (a MiR agent at the paper's 3e6 steps, about 3 h), so it only ends a hang.
+TIMEOUT_VARIABLE, DEFAULT_TIMEOUT_S = "PEG_JOB_TIMEOUT", 12 * 3600.0
 
 
-@contextlib.contextmanager
-def _backend(scheduler: str | None):
-    """joblib's dask backend on a client of ``scheduler``, or nothing (loky) when it is None."""
-    if not scheduler:
-        yield None
-        return
-    try:
-        from dask.distributed import Client
-    except ImportError as err:  # pragma: no cover - dask is in environment.lock
-        raise RuntimeError(f"{SCHEDULER_VARIABLE} is set but dask.distributed is not installed") from err
-    from joblib import parallel_backend
+class JobError(RuntimeError):
+    """A job of `run_parallel` that failed, was lost with its worker, or did not finish in time; names it."""
 
-    with Client(scheduler) as client, parallel_backend("dask"):
-        yield client
+
+def _timeout(timeout: float | None) -> float:
+    value = float(os.environ.get(TIMEOUT_VARIABLE, DEFAULT_TIMEOUT_S) if timeout is None else timeout)
+    if not value > 0:
+        raise ValueError(f"the job timeout must be a positive number of seconds, got {value}")
+    return value
+
+
+def _name(desc: str, index: int, item) -> str:
+    text = repr(item)
+    return f"{desc} job {index} ({text[:80] + '...' if len(text) > 80 else text})"
+
+
+def _run_on_cluster(fn: Callable, items: list, scheduler, desc: str, progress: bool, timeout: float) -> list:
+    """Each item as its own task on the Dask cluster ``scheduler`` (an address or a cluster object),
+    whatever the cluster's size; results in input order.
+
+    A task whose worker dies is retried by the scheduler up to its ``distributed.scheduler.allowed-failures``
+    (default 3) times, then reported here by name with Dask's error; so is a task that raises, and a wait
+    of ``timeout`` seconds with no result.
+    """
+    from dask.distributed import Client, KilledWorker, wait
+
+    from ..progress import progress as bar
+
+    with Client(scheduler) as client:
+        futures = [client.submit(fn, item, key=f"{desc}-{i}-{uuid.uuid4().hex}", pure=False)
+                   for i, item in enumerate(items)]
+        index = {f.key: i for i, f in enumerate(futures)}
+        pending, results = set(futures), [None] * len(items)
+        with bar(total=len(items), desc=desc, unit="runs", disable=not progress) as shown:
+            try:
+                while pending:
+                    done, pending = wait(pending, timeout=timeout, return_when="FIRST_COMPLETED")
+                    for future in done:
+                        i = index[future.key]
+                        try:
+                            results[i] = future.result()
+                        except KilledWorker as exc:
+                            raise JobError(f"{_name(desc, i, items[i])} was lost: the workers that ran it died "
+                                           f"(Dask gave up after its allowed retries): {exc}") from exc
+                        except Exception as exc:
+                            raise JobError(f"{_name(desc, i, items[i])} failed on the cluster: "
+                                           f"{type(exc).__name__}: {exc}") from exc
+                        shown.update(1)
+            except TimeoutError:
+                names = ", ".join(_name(desc, index[f.key], items[index[f.key]]) for f in sorted(
+                    pending, key=lambda f: index[f.key])[:5])
+                raise JobError(f"no result for {timeout:.0f} s ({TIMEOUT_VARIABLE}); still running: {names}"
+                               f"{' and more' if len(pending) > 5 else ''}") from None
+            finally:
+                client.cancel(list(pending))
+    return results
 
 
 def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int | None = None,
-                 scheduler: str | None = None, progress: bool = True) -> list:
+                 scheduler: str | None = None, progress: bool = True, timeout: float | None = None) -> list:
     """``[fn(item) for item in items]``, computed in parallel (module doc); results in input order.
 
     Parameters
@@ -49,9 +96,20 @@ def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int 
     fn : picklable callable (a module-level function)
     items : the arguments, one call each
     desc : label of the progress bar (`peg_utils.progress`: live, or one final line in a saved notebook)
+        and of the jobs in errors
     n_jobs : local workers (default: every core); ignored on a Dask cluster, which uses all its workers
-    scheduler : Dask scheduler address; default ``$PEG_DASK_SCHEDULER``; empty or None runs locally
+    scheduler : Dask scheduler address (or cluster object); default ``$PEG_DASK_SCHEDULER``; empty or None
+        runs locally
     progress : show the progress bar
+    timeout : seconds a job may run locally, or the cluster may go without returning a result (default
+        ``$PEG_JOB_TIMEOUT``, else `DEFAULT_TIMEOUT_S`); past it, `JobError` names the jobs
+
+    Raises
+    ------
+    JobError
+        On a cluster: a job raised, its worker died more often than the scheduler retries, or the wait
+        timed out; the message names the job and its item. Locally, joblib's own errors (a worker
+        killed: ``TerminatedWorkerError``; a timeout) pass through.
     """
     from joblib import Parallel, delayed
 
@@ -61,10 +119,12 @@ def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int 
     scheduler = scheduler if scheduler is not None else os.environ.get(SCHEDULER_VARIABLE)
     if n_jobs is not None and (int(n_jobs) != n_jobs or n_jobs < 1):
         raise ValueError(f"n_jobs must be a positive integer, got {n_jobs}")
-    with _backend(scheduler) as client:
-        workers = -1 if client is not None else int(n_jobs or os.cpu_count() or 1)
-        out = Parallel(n_jobs=workers, return_as="generator")(delayed(fn)(item) for item in items)
-        return list(bar(out, total=len(items), desc=desc, unit="runs", disable=not progress))
+    limit = _timeout(timeout)
+    if scheduler:
+        return _run_on_cluster(fn, items, scheduler, desc, progress, limit)
+    out = Parallel(n_jobs=int(n_jobs or os.cpu_count() or 1), return_as="generator", timeout=limit)(
+        delayed(fn)(item) for item in items)
+    return list(bar(out, total=len(items), desc=desc, unit="runs", disable=not progress))
 
 
 def t_interval(values) -> tuple[float, float]:

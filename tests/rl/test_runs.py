@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from peg_utils.rl.runs import SCHEDULER_VARIABLE, mean_ci, run_parallel, seed_summary, t_interval
+from peg_utils.rl.runs import SCHEDULER_VARIABLE, JobError, mean_ci, run_parallel, seed_summary, t_interval
 
 
 def square(x):
@@ -33,6 +33,61 @@ def test_the_same_calls_run_on_a_dask_cluster_named_by_the_environment(monkeypat
         workers = set(cluster.scheduler.workers)
     assert [value for value, _ in out] == [9, 16]
     assert {address for _, address in out} <= workers  # computed by the cluster's workers, not locally
+
+
+@pytest.fixture
+def one_worker_cluster(monkeypatch):
+    """A cluster of one worker process with one thread; a dead worker's task is retried once."""
+    import dask
+
+    distributed = pytest.importorskip("dask.distributed")
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}), \
+            distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                     dashboard_address=None) as cluster:
+        monkeypatch.setenv(SCHEDULER_VARIABLE, cluster.scheduler_address)
+        yield cluster
+
+
+def test_tasks_go_to_a_one_worker_one_thread_cluster_not_the_caller(one_worker_cluster):
+    import os
+
+    assert run_parallel(abs, [], progress=False) == []
+    out = run_parallel(abs, [-1, -2, -3], progress=False)
+    assert out == [1, 2, 3]
+    worker_pids = set(run_parallel(_pid, [0, 1, 2], progress=False))
+    assert os.getpid() not in worker_pids and len(worker_pids) == 1
+
+
+def _pid(_):
+    import os
+
+    return os.getpid()
+
+
+def test_a_job_that_kills_its_worker_is_reported_by_name_within_a_minute(one_worker_cluster):
+    import os
+    import time
+
+    start = time.time()
+    with pytest.raises(JobError, match=r"MiR runs job 0 \(3\) was lost: the workers that ran it died"):
+        run_parallel(os._exit, [3], desc="MiR runs", progress=False)
+    assert time.time() - start < 60
+
+
+def test_a_job_that_raises_on_the_cluster_is_reported_by_name(one_worker_cluster):
+    import math
+
+    with pytest.raises(JobError, match=r"runs job 1 \(-1.0\) failed on the cluster: ValueError"):
+        run_parallel(math.sqrt, [4.0, -1.0], progress=False)
+
+
+def test_a_cluster_that_returns_nothing_in_time_is_reported(one_worker_cluster):
+    import time
+
+    with pytest.raises(JobError, match=r"no result for 1 s .*runs job 0 \(3\)"):
+        run_parallel(time.sleep, [3], progress=False, timeout=1)
+    with pytest.raises(ValueError, match="timeout"):
+        run_parallel(abs, [1], timeout=0)
 
 
 def test_mean_ci_is_the_t_interval_over_seeds_clipped_to_0_1():
