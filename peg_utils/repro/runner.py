@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ..io import commit_moves, tree_moves
 from ..progress import PROGRESS_VARIABLE
-from . import budget, results_dir, stamp_commit
+from . import ROOT, budget, results_dir, stamp_commit
 from .provenance import write_environment
 
 #: Where a failed or interrupted run's partial outputs go, under the results root.
@@ -69,6 +69,35 @@ def _keep_failed(stage: Path, executed: Path, target: Path, name: str) -> Path:
     return failed
 
 
+def _shown(target: Path) -> str:
+    """How outputs name the results folder: relative to the repository when inside it (``results``)."""
+    try:
+        return str(target.resolve().relative_to(ROOT.resolve()))
+    except ValueError:
+        return str(target)
+
+
+def _settle_paths(executed: Path, stage: Path, target: Path, path: str) -> None:
+    """Outputs name where the files end up, not the run's staging folder (``results/...``, the same on
+    every run), and papermill's record names the notebook, not the temporary copy."""
+    import nbformat
+
+    nb = nbformat.read(executed, as_version=4)
+    staged, shown = str(stage), _shown(target)
+    for cell in nb.cells:
+        for out in cell.get("outputs", []):
+            if "text" in out:
+                out["text"] = out["text"].replace(staged, shown)
+            for key, value in out.get("data", {}).items():
+                if key.startswith("text/") and isinstance(value, str):
+                    out["data"][key] = value.replace(staged, shown)
+    record = nb.metadata.get("papermill", {})
+    for key in ("input_path", "output_path"):
+        if key in record:
+            record[key] = Path(path).name
+    nbformat.write(nb, executed)
+
+
 def _run_one(path: str, target: Path) -> tuple[Path, dict]:
     """Execute one notebook staged under ``target``; commit its outputs on success (module doc)."""
     import papermill as pm
@@ -85,6 +114,7 @@ def _run_one(path: str, target: Path) -> tuple[Path, dict]:
                                 log_output=False, kernel_name="python3")
         info = json.loads(report.read_text()) if report.exists() else {}
         report.unlink(missing_ok=True)
+        _settle_paths(executed, stage, target, path)
         own = Path(info["results_dir"]) if info else stage  # a variant's results stay under its own folder
         write_environment(own / "environment.json")  # the machine record goes with the results it describes
         if budget() == "full" and not info:  # the committed notebook: a temp file beside it, renamed with the rest
