@@ -321,7 +321,8 @@ def committed_results(results):
     return {p: p.read_bytes() for p in results.rglob("*") if p.is_file()}
 
 
-WRITES = ("from peg_utils import repro\nprint('results in', repro.results_dir())\nimport matplotlib\nmatplotlib.use('Agg')\nimport matplotlib.pyplot as plt\n"
+WRITES = ("from peg_utils import repro\nprint('results in', repro.results_dir())\n"
+          "import matplotlib\nmatplotlib.use('Agg')\nimport matplotlib.pyplot as plt\n"
           "out = repro.results_dir() / '09_x'\nout.mkdir(parents=True, exist_ok=True)\n"
           "(out / 'runs.csv').write_text('seed,success\\n0,0.0\\n')\n"
           "repro.save_figure(plt.figure(), '09_x')\n"
@@ -355,7 +356,7 @@ def test_a_successful_run_replaces_the_committed_results_together(results, tmp_p
     assert "outputs" in json.loads(nb.read_text())["cells"][1]
     shown = json.loads(nb.read_text())
     assert "_staging-" not in json.dumps(shown), "outputs must name where files end up, not the staging folder"
-    assert shown["metadata"]["papermill"]["output_path"] == "09_x.ipynb"
+    assert shown["metadata"]["papermill"]["output_path"] == shown["metadata"]["papermill"]["input_path"] == str(nb)
     assert not list(results.glob("_staging-*")) and not list(nb.parent.glob(".*tmp"))
 
 

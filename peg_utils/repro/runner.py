@@ -92,9 +92,8 @@ def _settle_paths(executed: Path, stage: Path, target: Path, path: str) -> None:
                 if key.startswith("text/") and isinstance(value, str):
                     out["data"][key] = value.replace(staged, shown)
     record = nb.metadata.get("papermill", {})
-    for key in ("input_path", "output_path"):
-        if key in record:
-            record[key] = Path(path).name
+    if "output_path" in record:
+        record["output_path"] = record.get("input_path", Path(path).name)
     nbformat.write(nb, executed)
 
 
