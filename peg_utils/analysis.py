@@ -93,14 +93,16 @@ def bootstrap_edges(Z, eps: float = 0.0, n_resamples: int = 1000, seed=0, cluste
         _, inverse = np.unique(labels, return_inverse=True)
         k = int(inverse.max()) + 1
     rng = np.random.default_rng(seed)
-    block = int(max(1, min(n_resamples, WORK_BYTES // (8 * (3 * n * n + m)))))
+    block = int(max(1, min(n_resamples, WORK_BYTES // (8 * (3 * n * n + 2 * m)))))  # per resample: mean graphs, counts
     starts = range(0, int(n_resamples), block)
     present = np.empty((int(n_resamples), n, n), dtype=bool)
     show = len(starts) > 1 if progress is None else progress
     for start in bar(starts, desc="bootstrap", unit="blocks", disable=not show):
         size = min(block, int(n_resamples) - start)
-        counts = np.stack([np.bincount(rng.integers(0, k, size=k), minlength=k)[inverse] for _ in range(size)])
-        mean = _weighted_mean_graphs(arr, graph.eps, counts.astype(float))
+        counts = np.empty((size, m))
+        for b in range(size):
+            counts[b] = np.bincount(rng.integers(0, k, size=k), minlength=k)[inverse]
+        mean = _weighted_mean_graphs(arr, graph.eps, counts)
         present[start:start + size] = reduce_graph(mean, graph.eps) > 0
     given = int(seed) if isinstance(seed, int | np.integer) else None
     return EdgeBootstrap(graph, present, given)
@@ -114,7 +116,7 @@ def _weighted_mean_graphs(Z: np.ndarray, eps: float, weights: np.ndarray) -> np.
     """
     m, n = Z.shape
     threshold = eps - TOL
-    chunk = max(1, WORK_BYTES // (3 * 8 * n))
+    chunk = max(1, WORK_BYTES // (8 * (3 * n + len(weights))))  # the differences and the chunk's weights
     total = np.zeros((len(weights), n, n))
     for start in range(0, m, chunk):
         Zt = np.ascontiguousarray(Z[start:start + chunk].T)  # (n, rows)

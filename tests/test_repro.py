@@ -447,3 +447,30 @@ def test_a_claim_with_a_missing_value_says_so(results):
     repro.write_metrics("01_x", [{"key": key, "label": "A", "paper": 0.8, "reproduced": None, "unit": "fraction"}])
     table = claims_table(repro.summary_rows(results))
     assert table[0]["verdict"] == f"not run ({', '.join(CLAIMS[0].keys)} missing)"
+
+
+@pytest.mark.parametrize("tamper, message", [
+    (lambda doc: doc["rows"].append(dict(doc["rows"][0])), "duplicate metrics keys"),
+    (lambda doc: doc.update(runtime_s="slow"), "runtime_s"),
+    (lambda doc: doc["rows"][0].update(ci95=[0.5]), "ci95"),
+    (lambda doc: doc["rows"][0].update(kind="made up"), "kind"),
+])
+def test_tampered_metrics_are_named_and_nothing_is_written(results, tamper, message):
+    repro.write_metrics("01_x", [{"key": "a", "label": "A", "paper": 0.8, "reproduced": 0.7, "unit": "fraction"}])
+    repro.build_summary()
+    path = results / "01_x" / "metrics.json"
+    doc = json.loads(path.read_text())
+    tamper(doc)
+    path.write_text(json.dumps(doc))
+    before = {p: p.read_bytes() for p in results.rglob("*") if p.is_file()}
+    with pytest.raises(repro.MetricsError, match=message):
+        repro.build_summary()
+    assert {p: p.read_bytes() for p in results.rglob("*") if p.is_file()} == before
+
+
+def test_a_key_in_two_notebooks_is_refused(results):
+    row = {"key": "same", "label": "A", "paper": 1, "reproduced": 1, "unit": ""}
+    repro.write_metrics("01_x", [row])
+    repro.write_metrics("02_y", [row])
+    with pytest.raises(repro.MetricsError, match="'same' is also in"):
+        repro.build_summary()

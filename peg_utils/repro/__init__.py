@@ -233,6 +233,12 @@ def read_metrics(path: Path) -> dict:
             _check_row(r if isinstance(r, dict) else {"key": r})
     except ValueError as exc:
         raise MetricsError(f"{path}: {exc}") from None
+    keys = [r["key"] for r in doc["rows"]]
+    if len(set(keys)) != len(keys):
+        raise MetricsError(f"{path}: duplicate metrics keys {sorted({k for k in keys if keys.count(k) > 1})}")
+    runtime = doc.get("runtime_s")
+    if runtime is not None and not (_is_number(runtime) and np.isfinite(runtime) and runtime >= 0):
+        raise MetricsError(f"{path}: runtime_s must be a non-negative number of seconds or null, got {runtime!r}")
     return doc
 
 

@@ -10,7 +10,7 @@ import math
 from pathlib import Path
 
 from ..io import replace_files
-from . import read_metrics, results_dir
+from . import MetricsError, read_metrics, results_dir
 
 #: Units of quantities on [0, 1] (success rates and their differences): their 95% interval is
 #: informative when its half-width is at most RATE_HALF_WIDTH; any other quantity's when it is at most
@@ -80,10 +80,13 @@ def value_text(row: dict) -> str:
 
 def summary_rows(root: Path) -> list[dict]:
     """One row per metrics row of every ``<root>/*/metrics.json``, sorted by notebook."""
-    out = []
+    out, seen = [], {}
     for path in sorted(root.glob("*/metrics.json")):
         doc = read_metrics(path)
         for r in doc["rows"]:
+            if r["key"] in seen:
+                raise MetricsError(f"{path}: key {r['key']!r} is also in {seen[r['key']]}; a key names one row")
+            seen[r["key"]] = path
             num = _number(r["paper"]) and _number(r["reproduced"])
             ci = r.get("ci95")
             out.append({"notebook": doc["notebook"], "key": r["key"], "label": r["label"],
