@@ -286,6 +286,14 @@ def test_graphs_compare_by_value_and_their_arrays_are_read_only():
     assert k.adjacency[0, 1] == 1.0
 
 
+def test_graphs_with_the_same_dag_but_different_mean_graphs_differ():
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    same_dag = PerformanceGraph(("a", "b"), 0.0, np.array([[0.0, 1.5], [0.5, 0.0]]), A)
+    assert same_dag != PerformanceGraph(("a", "b"), 0.0, A, A)
+    assert same_dag != PerformanceGraph(("a", "b"), 0.1, same_dag.mean_graph, A)  # eps too
+    assert same_dag != PerformanceGraph(("x", "b"), 0.0, same_dag.mean_graph, A)  # and the names
+
+
 def test_working_memory_is_bounded_whatever_n(monkeypatch):
     """numpy reports its buffers to tracemalloc: beyond Z and the (n, n) results, learn_graph's
     temporaries stay within WORK_BYTES (here 2 MB) although one chunk of the old layout was 50 MB."""

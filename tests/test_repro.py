@@ -1,6 +1,7 @@
 """The notebooks' harness: budget validation, results location, metrics.json, summary."""
 
 import json
+import re
 
 import matplotlib
 
@@ -91,12 +92,16 @@ def test_verdict_follows_the_interval_rule():
     assert v(15, 14, ci95=[11.0, 15.0]) == "differs"  # a count is reproduced only when equal
     assert v(10.0, 11.0, ci95=[8.0, 12.0]) == "consistent" and v(10.0, 11.0, ci95=[5.0, 16.0]) == "inconclusive"
     assert v(0.72, 0.80) == "no interval"  # no float-rounding tolerance decides anything
+    assert v(0.8, 0.9, ci95=[0.8, 1.0], unit="fraction") == "consistent"  # an interval's ends are inside it
+    assert v(1.0, 0.9, ci95=[0.8, 1.0], unit="fraction") == "consistent"
+    assert v(0.5, 0.5, ci95=[0.3, 0.7], unit="fraction") == "consistent"  # half-width exactly 0.2 is informative
     assert v(None, 0.5) == "" and v(0.5, 0.5, kind="setup") == "" and v(146, 146, kind="simulated") == ""
 
 
 def test_verdict_bounds_use_the_far_end_of_the_interval():
     assert repro.verdict(30.0, 4.2, "upper") == "bound met"
     assert repro.verdict(30.0, 31.0, "upper") == "bound missed"
+    assert repro.verdict(30.0, 30.0, "upper") == "bound met" and repro.verdict(0.5, 0.5, "lower") == "bound met"
     assert repro.verdict(30.0, 25.0, "upper", ci95=[20.0, 33.0]) == "bound missed"
     assert repro.verdict(0.5, 0.7, "lower") == "bound met"
 
@@ -226,7 +231,7 @@ def test_a_full_run_into_the_committed_results_refuses_uncommitted_code(monkeypa
     monkeypatch.delenv("PEG_ALLOW_DIRTY")
     monkeypatch.setenv("PEG_BUDGET", "fast")
     assert repro.stamp_commit() == "abc1234+dirty"  # fast results are never committed
-    assert provenance.git_commit().rstrip("+dirty")  # the real one names a commit
+    assert re.fullmatch(r"[0-9a-f]{7,40}(\+dirty)?", provenance.git_commit())  # the real one names a commit
 
 
 def test_environment_names_the_machine_and_the_direct_dependencies(tmp_path):
@@ -275,6 +280,7 @@ def test_claim_verdicts_combine_the_row_verdicts():
     assert claim_verdict(Claim("s", "c", ("ok", "bad")), rows) == "partly"
     assert claim_verdict(Claim("s", "c", ("ok", "wide")), rows) == "partly"
     assert claim_verdict(Claim("s", "c", ("wide",)), rows) == "inconclusive"
+    assert claim_verdict(Claim("s", "c", ("bad", "wide")), rows) == "not reproduced (rest inconclusive)"
     assert claim_verdict(Claim("s", "c", ("ok", "gone")), rows).startswith("not run (gone")
     assert claim_verdict(Claim("s", "c", ("ok",), untestable="no data"), rows) == "not testable here"
     assert claim_verdict(Claim("s", "c", ("ok",), judgement="partly: because"), rows) == "partly (judgement)"

@@ -178,8 +178,13 @@ def stamp_commit() -> str:
     committed = results_dir().resolve().is_relative_to((ROOT / "results").resolve())
     if (commit.endswith("+dirty") and budget() == "full" and committed
             and os.environ.get(ALLOW_DIRTY_VARIABLE) != "1"):
-        raise RuntimeError(f"the code differs from commit {commit[:-6]}: commit it before a full run, so the "
-                           f"results can name the code that made them (or set {ALLOW_DIRTY_VARIABLE}=1)")
+        from .provenance import changed_inputs
+
+        changed = changed_inputs()
+        named = ", ".join(changed[:3]) + (f" and {len(changed) - 3} more" if len(changed) > 3 else "")
+        raise RuntimeError(f"the code differs from commit {commit[:-6]} ({named or 'see git status'}): commit it "
+                           f"before a full run, so the results can name the code that made them (or set "
+                           f"{ALLOW_DIRTY_VARIABLE}=1)")
     return commit
 
 

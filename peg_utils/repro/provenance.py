@@ -14,19 +14,47 @@ from pathlib import Path
 from ..io import atomic_write
 from . import ROOT
 
+#: Everything besides the notebooks' code cells that can change a result: the package, the data, the
+#: pinned environment and the build. Outputs (results/, the notebooks' outputs, README.md) and prose
+#: (docs/) cannot, so rewriting them never marks a run dirty.
+RESULT_INPUTS = ("peg_utils", "data", "environment.lock", "pyproject.toml", "requirements.in", "Makefile")
 
-def git_commit() -> str:
-    """Short commit of the working tree, '+dirty' when tracked code differs from it.
 
-    Notebooks and results/ are left out of the check: `make reproduce` rewrites them in place
-    while it runs, which must not mark its own run as dirty.
-    """
-    def git(*args):
-        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True).stdout.strip()
-    commit = git("rev-parse", "--short", "HEAD") or "unknown"
-    changed = git("status", "--porcelain", "--untracked-files=no", "--", ".",
-                  ":!notebooks/*.ipynb", ":!results")
-    return commit + ("+dirty" if changed else "")
+def _git(root: Path, *args) -> str:
+    return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True).stdout
+
+
+def _code_cells(text: str) -> list[str]:
+    """The sources of a notebook's code cells (what a run executes), from its JSON text."""
+    try:
+        cells = json.loads(text).get("cells", [])
+    except (json.JSONDecodeError, AttributeError):
+        return ["<not a notebook>", text]
+    return ["".join(c.get("source", "")) for c in cells if c.get("cell_type") == "code"]
+
+
+def changed_inputs(root: Path = ROOT) -> list[str]:
+    """Files that can change a result and differ from the commit: tracked or untracked (not ignored)
+    under `RESULT_INPUTS`, and notebooks whose code cells differ from the committed ones (or that
+    are not committed). Empty outside a git repository."""
+    root = Path(root)
+    status = _git(root, "status", "--porcelain", "--untracked-files=all", "--", *RESULT_INPUTS)
+    changed = [line[3:].strip('"') for line in status.splitlines() if line.strip()]
+    notebooks = _git(root, "ls-files", "--cached", "--others", "--exclude-standard", "--", "notebooks/*.ipynb")
+    for name in sorted(set(notebooks.split())):
+        committed = subprocess.run(["git", "show", f"HEAD:{name}"], cwd=root, capture_output=True, text=True)
+        here = root / name
+        now = here.read_text() if here.exists() else ""
+        if committed.returncode != 0 or _code_cells(committed.stdout) != _code_cells(now):
+            changed.append(f"{name} (code cells)")
+    return changed
+
+
+def git_commit(root: Path = ROOT) -> str:
+    """Short commit of the working tree, '+dirty' when a file that can change a result differs from
+    it (`changed_inputs`); 'unknown' outside a git repository."""
+    commit = _git(root, "rev-parse", "--short", "HEAD").strip() or "unknown"
+    return commit + ("+dirty" if commit != "unknown" and changed_inputs(root) else "")
 
 
 def _cpu_model() -> str:

@@ -84,7 +84,10 @@ class LearnedRewardVecEnv(VecEnvWrapper):
         rewards = np.clip(rewards, lo, hi)
         for i in np.flatnonzero(dones):
             if not infos[i].get("TimeLimit.truncated", False):
-                rewards[i] = (hi if infos[i].get(self.success_key, False) else lo) / (1.0 - self.gamma)
+                if self.success_key not in infos[i]:  # a misspelt key would make every success pay like a crash
+                    raise KeyError(f"the env's info at a termination has no {self.success_key!r} key (it has "
+                                   f"{sorted(infos[i])}); pass the key it sets as success_key")
+                rewards[i] = (hi if infos[i][self.success_key] else lo) / (1.0 - self.gamma)
         for info, true in zip(infos, true_rewards):
             info["true_reward"] = float(true)
         return obs, rewards.astype(np.float32), dones, infos

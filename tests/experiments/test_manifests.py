@@ -81,3 +81,15 @@ def test_mir_nan_states_are_refused_and_force_rewrites_the_manifest(tmp_path):
     (folder / MANIFEST).unlink()
     with pytest.raises(ValueError, match="no manifest.json"):
         mir_demos.load_demos(folder)
+
+
+def test_an_edit_that_keeps_the_size_is_caught_by_the_sha256(tmp_path):
+    """One digit changed in place: the size still matches the manifest, only the hash can tell."""
+    folder = copy_of(car2d_demos.DEMO_DIR, tmp_path)
+    text = (folder / "scores.csv").read_text()
+    k = next(i for i, ch in enumerate(text) if ch in "12345678" and i > text.index("\n"))
+    edited = text[:k] + str(int(text[k]) + 1) + text[k + 1:]
+    (folder / "scores.csv").write_text(edited)
+    assert len(edited.encode()) == len(text.encode())
+    with pytest.raises(ValueError, match=r"scores.csv differs from .*truncated or edited"):
+        verify_files(folder, ["scores.csv"], "regenerate")

@@ -96,6 +96,16 @@ def test_a_failure_never_pays_more_than_the_worst_demonstrated_state_even_where_
     np.testing.assert_allclose(rewards, [0.5 / (1 - 0.9)], rtol=1e-6)
 
 
+def test_a_misspelt_success_key_fails_loudly_at_the_first_termination():
+    """With a wrong key every reached goal would silently pay like a crash."""
+    venv = rl_sb3.LearnedRewardVecEnv(DummyVecEnv([Walk]), CountingReward(), 0.9, WIDE, success_key="succes")
+    venv.reset()
+    step_all(venv, [1])
+    step_all(venv, [1])
+    with pytest.raises(KeyError, match="no 'succes' key.*is_success"):
+        step_all(venv, [1])
+
+
 def test_demo_reward_range_is_the_min_and_max_over_every_demonstrated_state():
     lo, hi = rl_sb3.demo_reward_range(CountingReward(), [np.array([[1.0, 1], [4, 1]]), np.array([[-2.0, 1]])])
     assert (lo, hi) == (-2.0, 4.0)

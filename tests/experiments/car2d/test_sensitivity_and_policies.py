@@ -81,9 +81,15 @@ def test_policy_text_reads_the_interval_against_the_target():
     assert "meets" in lines[0] and "is below" in lines[1] and "inconclusive" in lines[2]
 
 
-def test_one_tiny_policy_run_end_to_end():
+def test_one_tiny_policy_run_end_to_end(monkeypatch):
+    """Trained with seed 3, evaluated on the fixed episodes EVAL_SEED + k whatever the training seed."""
+    from peg_utils.rl import sb3
+
+    seeds, evaluate = [], sb3.evaluate_success
+    monkeypatch.setattr(sb3, "evaluate_success", lambda *a, **kw: seeds.append(kw["seed"]) or evaluate(*a, **kw))
     cfg = ce.Config(max_epochs=2, timesteps=1_024, episodes=3, seeds=1, curve_points=2, curve_episodes=2)
-    run = cp.run_policy(("manual", 0, cfg))
+    run = cp.run_policy(("manual", 3, cfg))
+    assert seeds[-1] == cp.EVAL_SEED and set(seeds[:-1]) == {cp.CURVE_SEED}  # the curve's episodes, then the test
     assert run.dag == "manual" and run.success.n == 3 and len(run.curve) == 2 and len(run.paths) == cp.N_PATHS
     lo, hi = run.reward_range
     assert lo < hi and run.reward_seconds > 0

@@ -100,6 +100,11 @@ def test_m_needed_is_the_smallest_m_reaching_90_percent_of_the_optimum():
     assert ge.m_needed(summary, optimal=0.8) == {"a": 8, "b": None}  # 0.9 * 0.8 = 0.72
 
 
+def test_m_needed_counts_a_success_exactly_at_the_target_as_reaching_it():
+    summary = pd.DataFrame({"method": ["a"] * 3, "m": [2, 8, 32], "success": [0.5, 0.75, 0.9]})
+    assert ge.m_needed(summary, optimal=1.0, fraction=0.75) == {"a": 8}  # 0.75 >= 0.75 (exact in binary)
+
+
 def test_reachable_cells_and_agreement():
     env = GridWorldEnv(3, 0.0, obstacles=[(1, 1)])
     right_then_down = np.array([2, 2, 1, 1, 0, 1, 2, 2, 0])  # 0 -> 1 -> 2 -> 5 -> 8

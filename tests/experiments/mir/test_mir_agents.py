@@ -43,6 +43,13 @@ def test_difference_is_the_welch_interval():
     assert mr.difference([0.5, 0.5], [0.4, 0.4]) == (pytest.approx(0.1), [pytest.approx(0.1)] * 2)
 
 
+def test_difference_is_an_interval_when_only_one_arm_has_no_spread():
+    """Three seeds at 1.0 against a spread arm: the spread arm's variance still gives a Welch interval."""
+    diff, (lo, hi) = mr.difference([1.0, 1.0, 1.0], [0.2, 0.5, 0.8])
+    ref = stats.ttest_ind([1.0, 1.0, 1.0], [0.2, 0.5, 0.8], equal_var=False).confidence_interval(0.95)
+    assert diff == pytest.approx(0.5) and hi - lo > 0.5 and (lo, hi) == pytest.approx((ref.low, ref.high))
+
+
 def test_comparisons_check_the_papers_difference_against_ours():
     summary = pd.DataFrame({"per_seed": [[0.8, 0.82, 0.84], [0.8, 0.78, 0.79], [0.9, 0.95, 0.92], [0.5, 0.55, 0.6]]},
                            index=["PPO_expert", "PPO_peglearn", "TD3_expert", "TD3_peglearn"])
