@@ -383,8 +383,11 @@ def test_an_interrupted_run_leaves_every_committed_file_byte_identical(results, 
     notebook = nb.read_bytes()
     env = {**os.environ, "PEG_BUDGET": "full", "PEG_RESULTS_DIR": str(results), "MPLBACKEND": "Agg",
            "PYTHONPATH": str(repro.ROOT)}
+    # as from a terminal: a background job (`cmd &` in a script) inherits SIGINT ignored, and Python then
+    # installs no KeyboardInterrupt handler, so the child gets SIGINT's default disposition back first
     proc = subprocess.Popen([sys.executable, "-m", "peg_utils.repro", "run", str(nb)], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 90
     while not started.exists() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.2)
