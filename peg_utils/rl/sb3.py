@@ -93,6 +93,13 @@ class LearnedRewardVecEnv(VecEnvWrapper):
         return obs, rewards.astype(np.float32), dones, infos
 
 
+def silent_logger():
+    """An sb3 logger that writes nothing: sb3's default makes a folder in the temp directory per `learn`."""
+    from stable_baselines3.common.logger import Logger
+
+    return Logger(folder=None, output_formats=[])
+
+
 def demo_reward_range(reward_fn: Callable[[np.ndarray], np.ndarray], demo_states) -> tuple[float, float]:
     """(lowest, highest) learned reward over the demonstrated states (a list of (L, d) arrays)."""
     states = np.concatenate([np.asarray(s, dtype=np.float32) for s in demo_states])
@@ -209,6 +216,7 @@ def train(algo, venv: VecEnv, total_timesteps: int, seed: int = 0, progress: boo
     algo_kwargs.setdefault("policy", "MlpPolicy")
     with torch_threads(threads):
         model = algo(env=venv, seed=seed, verbose=0, device="cpu", **algo_kwargs)
+        model.set_logger(silent_logger())
         callbacks = [TqdmCallback(int(total_timesteps), desc)] if progress else []
         model.learn(int(total_timesteps), callback=callbacks + ([callback] if callback is not None else []))
     return model

@@ -222,12 +222,17 @@ def test_success_interval_matches_statsmodels_and_validates():
 
 
 def test_train_runs_ppo_seeded_and_restores_torch_threads():
+    import tempfile
+    from pathlib import Path
+
     import torch
 
+    logs = set(Path(tempfile.gettempdir()).glob("SB3-*"))
     before = torch.get_num_threads()
     models = [rl_sb3.train("PPO", rl_sb3.learned_reward_env(Walk, CountingReward(), 0.9, WIDE, n_envs=2, seed=0), 128,
                            seed=1, progress=True, n_steps=32, batch_size=32, n_epochs=2) for _ in range(2)]
     assert torch.get_num_threads() == before
+    assert set(Path(tempfile.gettempdir()).glob("SB3-*")) == logs  # sb3 wrote no log folder outside the test
     assert models[0].num_timesteps >= 128
     obs = np.array([[0.0, 1.0], [2.0, 1.0]], np.float32)
     np.testing.assert_array_equal(models[0].predict(obs, deterministic=True)[0],

@@ -50,7 +50,7 @@ def train_checkpoints(folder: Path, total_steps: int = TOTAL_STEPS, n_checkpoint
     from stable_baselines3.common.callbacks import CheckpointCallback
     from stable_baselines3.common.env_util import make_vec_env
 
-    from peg_utils.rl.sb3 import TqdmCallback, torch_threads
+    from peg_utils.rl.sb3 import TqdmCallback, silent_logger, torch_threads
 
     if total_steps < n_checkpoints * N_ENVS or n_checkpoints < 1:
         raise ValueError(f"need n_checkpoints >= 1 and total_steps >= {N_ENVS} per checkpoint, "
@@ -63,6 +63,7 @@ def train_checkpoints(folder: Path, total_steps: int = TOTAL_STEPS, n_checkpoint
     with torch_threads(1):
         model = PPO("MlpPolicy", make_vec_env(MirNavEnv, n_envs=N_ENVS, seed=seed), seed=seed,
                     device="cpu", verbose=0)
+        model.set_logger(silent_logger())
         model.learn(total_steps, callback=callbacks)
     found = sorted(folder.glob("ppo_expert_*_steps.zip"), key=lambda p: int(p.stem.split("_")[-2]))
     return [(int(p.stem.split("_")[-2]), p) for p in found]
