@@ -194,7 +194,7 @@ def learning_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], ax=None, t
     """Success vs training steps: per label, the mean over seeds (line), its 95% t-interval over seeds
     (band, clipped to [0, 1]) and each seed (thin line). ``curves[label] = (steps (P,), rates (seeds, P))``;
     ``colors`` / ``linestyles`` map a label to its colour (the method's) and line style (e.g. the algorithm's)."""
-    from .rl.runs import mean_ci
+    from .stats import rate_interval
 
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 3.5))
@@ -203,7 +203,7 @@ def learning_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], ax=None, t
         if rates.shape[1] != len(steps):
             raise ValueError(f"{name}: {rates.shape[1]} rates per seed for {len(steps)} steps")
         color = (colors or {}).get(name)
-        per_step = [mean_ci(col) for col in rates.T]
+        per_step = [rate_interval(col) for col in rates.T]
         mean = np.array([m for m, _ in per_step])
         (line,) = ax.plot(steps, mean, marker="o", ms=3, lw=1.8, color=color, ls=(linestyles or {}).get(name, "-"),
                           label=f"{name} (mean of {len(rates)} seeds, 95% band)")

@@ -2,7 +2,7 @@
 
 Dependencies point one way: notebooks -> experiments -> method core. Concretely:
 
-- the method core (`peglearn`, `analysis`, `stl`, `rewards`, `baselines`, `plotting`, `io`, `rl/`) imports no
+- the method core (`peglearn`, `analysis`, `stl`, `rewards`, `baselines`, `plotting`, `io`, `stats`, `rl/`) imports no
   experiment and none of the entry points;
 - `peglearn.py` imports only the standard library, numpy and networkx (a researcher can lift it);
 - an experiment (`experiments/<section>/`) imports no other experiment (what they share is in
@@ -20,10 +20,10 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "peg_utils"
-CORE = {"peglearn", "analysis", "stl", "rewards", "baselines", "plotting", "progress", "io", "rl"}
+CORE = {"peglearn", "analysis", "stl", "rewards", "baselines", "plotting", "progress", "io", "stats", "rl"}
 ENTRY_POINTS = {"repro", "cli", "bench", "demos"}
 DISPATCHERS = {"bench", "demos"}
-MAX_TOP_LEVEL_MODULES = 11
+MAX_TOP_LEVEL_MODULES = 12
 MAX_LINES = 400
 
 

@@ -10,7 +10,8 @@ no wait is without a timeout. Workers must be able to import ``peg_utils`` (same
 
 A success rate measured over a few training seeds varies from seed to seed far more than its
 binomial interval over test episodes says, so every success rate the notebooks report over seeds
-uses the t-interval of the per-seed rates (`mean_ci`, `seed_summary`), which covers that variation.
+uses the t-interval of the per-seed rates (`seed_summary`, through `peg_utils.stats`), which covers that
+variation.
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 import pandas as pd
-from scipy import stats
+
+from ..stats import rate_interval
 
 SCHEDULER_VARIABLE = "PEG_DASK_SCHEDULER"
 #: Seconds to wait for the next result before reporting the jobs still running (env ``PEG_JOB_TIMEOUT``):
@@ -127,27 +129,12 @@ def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int 
     return list(bar(out, total=len(items), desc=desc, unit="runs", disable=not progress))
 
 
-def t_interval(values) -> tuple[float, float]:
-    """Mean of ``values`` and the half-width of its 95% t-interval (0 for a single value)."""
-    x = np.asarray(values, dtype=float)
-    if x.ndim != 1 or x.size == 0 or not np.isfinite(x).all():
-        raise ValueError(f"values must be a non-empty 1-D array of finite numbers, got {values!r}")
-    half = float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else 0.0
-    return float(x.mean()), half
-
-
-def mean_ci(values) -> tuple[float, list[float]]:
-    """Mean and 95% t-interval of ``values`` (e.g. per-seed success rates), clipped to [0, 1]."""
-    mean, half = t_interval(values)
-    return mean, [max(0.0, mean - half), min(1.0, mean + half)]
-
-
 def seed_summary(rates: dict) -> pd.DataFrame:
     """Per group (e.g. agent): mean over its seeds, the 95% t-interval over seeds (clipped to [0, 1]),
     the number of seeds and the per-seed values. ``rates`` maps a group to its per-seed rates."""
     rows = []
     for group, values in rates.items():
-        mean, ci = mean_ci(values)
+        mean, ci = rate_interval(values)
         rows.append({"group": group, "success": mean, "ci_lo": ci[0], "ci_hi": ci[1], "n_seeds": len(values),
                      "per_seed": [round(float(v), 3) for v in values]})
     return pd.DataFrame(rows).set_index("group")

@@ -1,10 +1,9 @@
 """peg_utils.rl.runs: local joblib runs and the same calls on a Dask cluster (a LocalCluster here)."""
 
-import numpy as np
 import pytest
-from scipy import stats
 
-from peg_utils.rl.runs import SCHEDULER_VARIABLE, JobError, mean_ci, run_parallel, seed_summary, t_interval
+from peg_utils.rl.runs import SCHEDULER_VARIABLE, JobError, run_parallel, seed_summary
+from peg_utils.stats import rate_interval
 
 
 def square(x):
@@ -90,30 +89,10 @@ def test_a_cluster_that_returns_nothing_in_time_is_reported(one_worker_cluster):
         run_parallel(abs, [1], timeout=0)
 
 
-def test_mean_ci_is_the_t_interval_over_seeds_clipped_to_0_1():
-    x = [0.7, 0.8, 0.75, 0.9, 0.6]
-    mean, (lo, hi) = mean_ci(x)
-    ref = stats.t.interval(0.95, len(x) - 1, loc=np.mean(x), scale=stats.sem(x))
-    assert mean == pytest.approx(np.mean(x)) and (lo, hi) == pytest.approx(ref)
-    assert mean_ci([0.0, 1.0, 1.0])[1] == [0.0, 1.0]  # clipped on both sides
-    assert mean_ci([0.4]) == (0.4, [0.4, 0.4])
-
-
-def test_three_seeds_give_the_wide_interval_of_two_degrees_of_freedom():
-    mean, half = t_interval([0.7, 0.8, 0.9])
-    assert mean == pytest.approx(0.8) and half == pytest.approx(4.3027 * 0.1 / np.sqrt(3), rel=1e-4)
-
-
-@pytest.mark.parametrize("bad", [[], [[0.5, 0.6]], [0.5, np.nan]])
-def test_bad_values_are_refused(bad):
-    with pytest.raises(ValueError, match="values"):
-        t_interval(bad)
-
-
 def test_seed_summary_gives_each_group_its_mean_and_interval_over_seeds():
     out = seed_summary({"a": [0.7, 0.8, 0.9], "b": [0.5]})
     assert out.loc["a", "success"] == pytest.approx(0.8) and out.loc["a", "n_seeds"] == 3
-    assert [out.loc["a", "ci_lo"], out.loc["a", "ci_hi"]] == pytest.approx(mean_ci([0.7, 0.8, 0.9])[1])
+    assert [out.loc["a", "ci_lo"], out.loc["a", "ci_hi"]] == pytest.approx(rate_interval([0.7, 0.8, 0.9])[1])
     assert out.loc["b", "ci_lo"] == out.loc["b", "ci_hi"] == 0.5 and out.loc["a", "per_seed"] == [0.7, 0.8, 0.9]
 
 

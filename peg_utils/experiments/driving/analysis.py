@@ -24,10 +24,10 @@ from itertools import combinations
 import numpy as np
 import pandas as pd
 import statsmodels.formula.api as smf
-from scipy import stats
 from statsmodels.stats.anova import anova_lm
 
 from peg_utils.baselines import hamming, random_levels
+from peg_utils.stats import bonferroni_p, t_critical
 
 from .survey import PRIORITY_COLUMNS, SPECS
 
@@ -110,7 +110,7 @@ def marginal_means(scores: pd.DataFrame) -> pd.DataFrame:
         b = len(g)
         mean = g["mean"].mean()
         se = np.sqrt(mse * (1.0 / g["size"]).sum()) / b
-        half = stats.t.ppf(0.975, df) * se
+        half = t_critical(df) * se
         rows.append({"agent": agent, "mean": mean, "se": se, "ci_lo": mean - half, "ci_hi": mean + half})
     present = cells.index.unique("agent")
     return pd.DataFrame(rows).set_index("agent").reindex([a for a in AGENTS if a in present])
@@ -122,7 +122,7 @@ def pairwise_bonferroni(scores: pd.DataFrame) -> pd.DataFrame:
     cells, mse, df = _cells(scores, fit)
     agents = [a for a in AGENTS if a in cells.index.unique("agent")]
     m = len(agents) * (len(agents) - 1) // 2
-    tcrit = stats.t.ppf(1 - 0.05 / (2 * m), df)
+    tcrit = t_critical(df, comparisons=m)
     rows = []
     for a, b in combinations(agents, 2):
         ga, gb = cells.loc[a], cells.loc[b]
@@ -130,7 +130,7 @@ def pairwise_bonferroni(scores: pd.DataFrame) -> pd.DataFrame:
         se = np.sqrt(mse * ((1.0 / ga["size"]).sum() + (1.0 / gb["size"]).sum())) / len(ga)
         t = diff / se
         rows.append({"pair": f"{a} - {b}", "diff": diff, "se": se, "t": t,
-                     "p_bonferroni": min(1.0, m * 2 * stats.t.sf(abs(t), df)),
+                     "p_bonferroni": bonferroni_p(t, df, m),
                      "ci_lo": diff - tcrit * se, "ci_hi": diff + tcrit * se})
     return pd.DataFrame(rows).set_index("pair")
 

@@ -19,6 +19,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from peg_utils.stats import bonferroni_p
+
 from .analysis import AGENTS, PAPER_MEANS, hamming_scores
 from .survey import BATCHES, StudyModel, load_survey, simulate_study
 
@@ -75,7 +77,7 @@ def study_statistics(scores: pd.DataFrame, alpha: float = ALPHA) -> dict:
     out = {"F_agent": F, "p_agent": p, **means}
     for h, other in (("H1", "RH"), ("H2", "KH")):
         t = (means["PH"] - means[other]) / np.sqrt(var["PH"] + var[other])
-        p_bonf = min(1.0, 3 * 2 * stats.t.sf(abs(t), df))
+        p_bonf = bonferroni_p(t, df, 3)
         out[f"{h}_accepted"] = bool(t < 0 and p_bonf < alpha)
     return out
 

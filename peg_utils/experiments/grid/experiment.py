@@ -26,7 +26,9 @@ from peg_utils.peglearn import PerformanceGraph, learn_graph
 from peg_utils.repro import select_config
 from peg_utils.rewards import lfdstl_tabular, tabular_rewards
 from peg_utils.rl import tabular as rl
-from peg_utils.rl.runs import mean_ci, run_parallel, t_interval
+from peg_utils.rl.runs import run_parallel
+from peg_utils.stats import paired_difference as paired_interval
+from peg_utils.stats import rate_interval
 from peg_utils.stl import normalize
 
 from .demos import DEMOS_PER_GRID, P_MAIN, SIZES, SLIPS, SPEC_NAMES, GridDemos, load, scores
@@ -276,7 +278,7 @@ def summarize(df: pd.DataFrame, by) -> pd.DataFrame:
     for key, g in df.groupby(list(by), sort=False):
         layouts = g.groupby("layout")["success"].mean() if "layout" in g else pd.Series([g["success"].mean()])
         several = len(layouts) > 1
-        mean, ci = mean_ci(layouts if several else g["success"])
+        mean, ci = rate_interval(layouts if several else g["success"])
         out.append({**dict(zip(by, key if isinstance(key, tuple) else (key,))), "success": mean,
                     "ci_lo": ci[0], "ci_hi": ci[1], "n_layouts": len(layouts),
                     "seeds": int(len(g) / len(layouts)), "ci_over": "layouts" if several else "seeds"})
@@ -285,14 +287,14 @@ def summarize(df: pd.DataFrame, by) -> pd.DataFrame:
 
 def paired_difference(df: pd.DataFrame, a: str, b: str, by=("size",)) -> pd.DataFrame:
     """Success of method ``a`` minus method ``b`` per group of ``by``: the mean over layouts of the
-    per-layout differences (each layout's mean over its seeds) and their 95% t-interval."""
+    per-layout differences (each layout's mean over its seeds) and their 95% t-interval (in [-1, 1])."""
     out = []
     for key, g in df.groupby(list(by), sort=False):
         means = g.groupby(["layout", "method"])["success"].mean().unstack()
         d = (means[a] - means[b]).dropna()
-        mean, half = t_interval(d)
+        mean, ci = paired_interval(d)
         out.append({**dict(zip(by, key if isinstance(key, tuple) else (key,))), "difference": mean,
-                    "ci_lo": mean - half, "ci_hi": mean + half, "n_layouts": len(d)})
+                    "ci_lo": ci[0], "ci_hi": ci[1], "n_layouts": len(d)})
     return pd.DataFrame(out)
 
 

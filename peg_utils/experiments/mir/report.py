@@ -9,6 +9,7 @@ from scipy import stats
 
 from peg_utils.plotting import METHOD_COLORS
 from peg_utils.repro.summary import verdict
+from peg_utils.stats import welch_difference
 
 #: The paper's success rates (Sec. 4.2, Fig. "Results for the MiR100 navigation environment").
 PAPER = {"PPO_expert": 0.81, "PPO_peglearn": 0.79, "TD3_expert": 0.93, "TD3_peglearn": 0.90}
@@ -48,13 +49,9 @@ def ranking_without(Z: pd.DataFrame, drop: list[str], eps: float) -> dict:
 
 
 def difference(a, b) -> tuple[float, list[float]]:
-    """mean(a) - mean(b) over independent seeds and its 95% Welch t-interval (a point when both have no spread)."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    diff = float(a.mean() - b.mean())
-    if a.var() == 0 and b.var() == 0:
-        return diff, [diff, diff]
-    ci = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
-    return diff, [float(ci.low), float(ci.high)]
+    """mean(a) - mean(b) over independent seeds and its 95% Welch t-interval in [-1, 1]
+    (`stats.welch_difference`: a point only when neither arm has any spread)."""
+    return welch_difference(a, b)
 
 
 def comparisons(summary: pd.DataFrame) -> pd.DataFrame:

@@ -9,7 +9,7 @@ from scipy import stats
 from peg_utils.experiments.grid import experiment as ge
 from peg_utils.experiments.grid.demos import GridDemos, scores
 from peg_utils.experiments.grid.env import GridWorldEnv
-from peg_utils.rl.runs import mean_ci
+from peg_utils.stats import rate_interval
 
 T1 = np.tanh(1.0)
 
@@ -89,7 +89,7 @@ def test_with_several_layouts_the_interval_is_over_the_layout_means():
     df = pd.DataFrame({"method": "a", "layout": [0, 0, 1, 1, 2, 2],
                        "success": [0.5, 0.7, 0.8, 0.8, 0.3, 0.5]})
     out = ge.summarize(df, ["method"]).iloc[0]
-    mean, ci = mean_ci([0.6, 0.8, 0.4])
+    mean, ci = rate_interval([0.6, 0.8, 0.4])
     assert out["success"] == pytest.approx(mean) and [out["ci_lo"], out["ci_hi"]] == pytest.approx(ci)
     assert out["n_layouts"] == 3 and out["seeds"] == 2 and out["ci_over"] == "layouts"
 

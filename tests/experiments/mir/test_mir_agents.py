@@ -47,7 +47,8 @@ def test_difference_is_an_interval_when_only_one_arm_has_no_spread():
     """Three seeds at 1.0 against a spread arm: the spread arm's variance still gives a Welch interval."""
     diff, (lo, hi) = mr.difference([1.0, 1.0, 1.0], [0.2, 0.5, 0.8])
     ref = stats.ttest_ind([1.0, 1.0, 1.0], [0.2, 0.5, 0.8], equal_var=False).confidence_interval(0.95)
-    assert diff == pytest.approx(0.5) and hi - lo > 0.5 and (lo, hi) == pytest.approx((ref.low, ref.high))
+    assert diff == pytest.approx(0.5) and hi - lo > 0.5
+    assert (lo, hi) == pytest.approx((max(-1.0, ref.low), min(1.0, ref.high)))  # a difference of rates: in [-1, 1]
 
 
 def test_comparisons_check_the_papers_difference_against_ours():

@@ -1,0 +1,50 @@
+"""peg_utils.stats: the one home of the package's intervals, differences, Bonferroni and clipping."""
+
+import numpy as np
+import pytest
+from scipy import stats as sps
+
+from peg_utils import stats
+
+
+def test_t_interval_is_the_95_percent_t_interval_unclipped():
+    x = [0.7, 0.8, 0.75, 0.9, 0.6]
+    mean, half = stats.t_interval(x)
+    ref = sps.t.interval(0.95, len(x) - 1, loc=np.mean(x), scale=sps.sem(x))
+    assert mean == pytest.approx(np.mean(x)) and (mean - half, mean + half) == pytest.approx(ref)
+    mean, half = stats.t_interval([0.0, 1.0, 1.0])
+    assert mean + half > 1.0 and mean - half < 0.0  # unclipped: the informativeness rule reads this half-width
+    assert stats.t_interval([0.4]) == (0.4, 0.0)
+    mean, half = stats.t_interval([0.7, 0.8, 0.9])
+    assert mean == pytest.approx(0.8) and half == pytest.approx(4.3027 * 0.1 / np.sqrt(3), rel=1e-4)
+
+
+@pytest.mark.parametrize("bad", [[], [[0.5, 0.6]], [0.5, np.nan]])
+def test_bad_values_are_refused(bad):
+    with pytest.raises(ValueError, match="values"):
+        stats.t_interval(bad)
+
+
+def test_rates_clip_to_0_1_and_differences_to_minus_1_1():
+    assert stats.rate_interval([0.0, 1.0, 1.0])[1] == [0.0, 1.0]
+    assert stats.rate_interval([0.4]) == (0.4, [0.4, 0.4])
+    mean, (lo, hi) = stats.paired_difference([-0.9, 0.9, 0.8])
+    assert lo == -1.0 and hi == 1.0 and mean == pytest.approx(0.8 / 3)
+    diff, (lo, hi) = stats.welch_difference([0.0, 0.9, 0.0], [1.0, 0.1, 1.0])
+    ref = sps.ttest_ind([0.0, 0.9, 0.0], [1.0, 0.1, 1.0], equal_var=False).confidence_interval(0.95)
+    assert ref.low < -1.0 and lo == -1.0 and hi == pytest.approx(min(1.0, ref.high))
+
+
+def test_welch_is_a_point_only_when_neither_arm_spreads():
+    assert stats.welch_difference([0.5, 0.5], [0.4, 0.4]) == (pytest.approx(0.1), [pytest.approx(0.1)] * 2)
+    _, (lo, hi) = stats.welch_difference([1.0, 1.0, 1.0], [0.2, 0.5, 0.8])
+    assert hi - lo > 0.5
+
+
+def test_bonferroni_adjusts_the_critical_value_and_the_p_value():
+    assert stats.t_critical(20) == pytest.approx(sps.t.ppf(0.975, 20))
+    assert stats.t_critical(20, comparisons=3) == pytest.approx(sps.t.ppf(1 - 0.05 / 6, 20))
+    assert stats.bonferroni_p(2.0, 20, 3) == pytest.approx(3 * 2 * sps.t.sf(2.0, 20))
+    assert stats.bonferroni_p(0.1, 20, 3) == 1.0  # capped
+    with pytest.raises(ValueError, match="comparisons"):
+        stats.t_critical(20, comparisons=0)
