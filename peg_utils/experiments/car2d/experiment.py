@@ -35,21 +35,33 @@ V_REF = 0.75 * car2d.V_MAX
 T_FAST = round(math.ceil(round((car2d.safe_path_length() / V_REF + V_REF / (2 * car2d.A_MAX)) / car2d.DT, 6))
                * car2d.DT, 10)
 
-SPECS = (
-    Spec("phi1", f"eventually(d_goal < {car2d.GOAL_TOL})", ("d_goal",), "reach the goal"),
-    Spec("phi2", f"always(d_obs >= {car2d.D_SAFE})", ("d_obs",), "avoid the parked car (d_obs >= 3)"),
-    Spec("phi3", "always((x >= {}) and (x <= {}) and (y >= {}) and (y <= {}))".format(*car2d.WORKSPACE),
-         ("x", "y"), "stay in the workspace Box(30, 25)"),
-    Spec("phi4", f"eventually[0:{T_FAST}](d_goal < {car2d.GOAL_TOL})", ("d_goal",),
-         f"reach the goal within {T_FAST} s"),
-)
+#: tanh scale of the robustness normalisation (one for all four specs).
+TANH_SCALE = 1.0
+
+
+def make_specs(t_fast: float = T_FAST, delta: float = car2d.GOAL_TOL) -> tuple[Spec, ...]:
+    """The four specs, with goal tolerance ``delta`` (phi1, phi4) and phi4's deadline ``t_fast`` (s)."""
+    if not (delta > 0 and t_fast > 0):
+        raise ValueError(f"delta and t_fast must be > 0, got {delta}, {t_fast}")
+    return (
+        Spec("phi1", f"eventually(d_goal < {delta})", ("d_goal",), "reach the goal"),
+        Spec("phi2", f"always(d_obs >= {car2d.D_SAFE})", ("d_obs",), "avoid the parked car (d_obs >= 3)"),
+        Spec("phi3", "always((x >= {}) and (x <= {}) and (y >= {}) and (y <= {}))".format(*car2d.WORKSPACE),
+             ("x", "y"), "stay in the workspace Box(30, 25)"),
+        Spec("phi4", f"eventually[0:{t_fast}](d_goal < {delta})", ("d_goal",), f"reach the goal within {t_fast} s"),
+    )
+
+
+SPECS = make_specs()
 SPEC_NAMES = tuple(s.name for s in SPECS)
 
 
-def score_demos(demos, names=None) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Raw robustness Z of every demo on SPECS and its tanh normalisation (scale 1), both (m, 4)."""
-    raw = score_matrix(SPECS, list(demos), dt=car2d.DT, names=names)
-    return raw, normalize(raw, "tanh", scale=1.0)
+def score_demos(demos, names=None, t_fast: float = T_FAST,
+                tanh_scale: float = TANH_SCALE) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Raw robustness Z of every demo on the specs (phi4's deadline ``t_fast``) and its tanh
+    normalisation at ``tanh_scale``, both (m, 4)."""
+    raw = score_matrix(make_specs(t_fast), list(demos), dt=car2d.DT, names=names)
+    return raw, normalize(raw, "tanh", scale=tanh_scale)
 
 
 #: Sec. 4.1, Fig. "Results for the 2-D autonomous driving simulator" (a): the paper's learned DAG.
@@ -84,11 +96,15 @@ class Config:
     curve_points: int = 10          # learning-curve checkpoints per run
     curve_episodes: int = 20        # fixed episodes per checkpoint
     eps: float = EPS
-    tanh_scale: float = 1.0
+    tanh_scale: float = TANH_SCALE
     t_fast: float = T_FAST
     reward_hidden: tuple = REWARD_HIDDEN
-    ppo: dict = field(default_factory=lambda: dict(PPO_KWARGS))
+    ppo: dict = field(default_factory=lambda: dict(PPO_KWARGS))  # its gamma is also the terminal rule's
     n_envs: int = N_ENVS
+
+    def __post_init__(self):
+        if "gamma" not in self.ppo:
+            raise ValueError("Config.ppo needs 'gamma': PPO and the learned-reward env's terminal rule share it")
 
 
 CONFIGS = {"fast": Config(max_epochs=15, timesteps=4_096, episodes=20, seeds=2, curve_points=3, curve_episodes=3),
@@ -105,11 +121,12 @@ def demo_state_arrays(demos) -> list[np.ndarray]:
     return [d[list(car2d.STATE_NAMES)].to_numpy(dtype=float) for d in demos]
 
 
-def infer_dag_rewards(demos, Z, graph: PerformanceGraph, seed: int = 0, **fit_kwargs) -> LfDSTLRewards:
+def infer_dag_rewards(demos, Z, graph: PerformanceGraph, seed: int = 0, hidden: tuple = REWARD_HIDDEN,
+                      **fit_kwargs) -> LfDSTLRewards:
     """LfD-STL rewards for one DAG: `rewards.lfdstl_continuous` over the (L, 8) demo states,
-    scaled by the env's state bounds, with the MLP `REWARD_HIDDEN`."""
+    scaled by the env's state bounds, with an MLP of ``hidden`` widths."""
     return lfdstl_continuous(graph, Z, demo_state_arrays(demos), car2d.STATE_LOW, car2d.STATE_HIGH,
-                             hidden=REWARD_HIDDEN, seed=seed, **fit_kwargs)
+                             hidden=tuple(hidden), seed=seed, **fit_kwargs)
 
 
 def map_states(nx: int = 121, ny: int = 101, fixed=MAP_FIXED) -> tuple[np.ndarray, tuple]:
@@ -139,13 +156,13 @@ def rank_correlation(a, b) -> float:
     return float(spearmanr(a, b).statistic)
 
 
-def learned_env(reward_fn, reward_range: tuple[float, float], seed: int = 0):
-    """`N_ENVS` copies of `Car2DEnv` paying the learned reward under the terminal-state rule of
-    `peg_utils.rl.sb3.LearnedRewardVecEnv` at PPO's gamma (``reward_range``: the demonstrated states')."""
+def learned_env(reward_fn, reward_range: tuple[float, float], seed: int = 0, gamma: float = PPO_KWARGS["gamma"],
+                n_envs: int = N_ENVS):
+    """``n_envs`` copies of `Car2DEnv` paying the learned reward under the terminal-state rule of
+    `peg_utils.rl.sb3.LearnedRewardVecEnv` at ``gamma``, PPO's (``reward_range``: the demonstrated states')."""
     from peg_utils.rl.sb3 import learned_reward_env
 
-    return learned_reward_env(car2d.Car2DEnv, reward_fn, PPO_KWARGS["gamma"], reward_range, n_envs=N_ENVS,
-                              seed=seed)
+    return learned_reward_env(car2d.Car2DEnv, reward_fn, gamma, reward_range, n_envs=n_envs, seed=seed)
 
 
 def rollout(policy, seed: int) -> pd.DataFrame:

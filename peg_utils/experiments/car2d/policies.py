@@ -45,6 +45,7 @@ class PolicyRun:
     curve: list[tuple[int, float]]
     paths: list[pd.DataFrame]
     train_seconds: float
+    gamma: float = ce.PPO_KWARGS["gamma"]  # PPO's, and the terminal rule's (Config.ppo)
 
     def paid(self, frame: pd.DataFrame) -> np.ndarray:
         """What this run's agent is paid in each state (row) of a path or demonstration (`paid_reward`)."""
@@ -75,17 +76,19 @@ def run_policy(job: tuple[str, int, ce.Config]) -> PolicyRun:
     dag, seed, cfg = job
     torch.set_num_threads(1)
     demos = car2d_demos.load_demos()
-    _, Z = ce.score_demos(demos, names=[d.attrs["name"] for d in demos])
-    res = ce.infer_dag_rewards(demos, Z, dag_graph(dag, Z, cfg.eps), seed=seed, max_epochs=cfg.max_epochs)
+    _, Z = ce.score_demos(demos, names=[d.attrs["name"] for d in demos], t_fast=cfg.t_fast, tanh_scale=cfg.tanh_scale)
+    res = ce.infer_dag_rewards(demos, Z, dag_graph(dag, Z, cfg.eps), seed=seed, hidden=cfg.reward_hidden,
+                               max_epochs=cfg.max_epochs)
     reward_range = demo_reward_range(res.reward, ce.demo_state_arrays(demos))
     curve = SuccessCurve(car2d.Car2DEnv, cfg.timesteps, cfg.curve_points, cfg.curve_episodes, seed=CURVE_SEED)
     start = time.perf_counter()
-    policy = train("PPO", ce.learned_env(res.reward, reward_range, seed), cfg.timesteps, seed=seed,
-                   progress=False, callback=curve, **cfg.ppo)
+    env = ce.learned_env(res.reward, reward_range, seed, gamma=cfg.ppo["gamma"], n_envs=cfg.n_envs)
+    policy = train("PPO", env, cfg.timesteps, seed=seed, progress=False, callback=curve, **cfg.ppo)
     seconds = time.perf_counter() - start
     success = evaluate_success(policy, car2d.Car2DEnv, n_episodes=cfg.episodes, seed=EVAL_SEED)
     paths = [ce.rollout(policy, EVAL_SEED + k) for k in range(N_PATHS)]
-    return PolicyRun(dag, seed, res.reward, res.seconds, reward_range, success, curve.points, paths, seconds)
+    return PolicyRun(dag, seed, res.reward, res.seconds, reward_range, success, curve.points, paths, seconds,
+                     gamma=cfg.ppo["gamma"])
 
 
 def run_policies(cfg: ce.Config, dags=DAGS, n_jobs: int | None = None) -> list[PolicyRun]:

@@ -102,14 +102,15 @@ def reward_along_demos(model, demos, reward_range) -> pd.DataFrame:
     return pd.DataFrame(rows).set_index("demo")
 
 
-def final_states(runs, gamma: float = ce.PPO_KWARGS["gamma"]) -> pd.DataFrame:
+def final_states(runs) -> pd.DataFrame:
     """Per DAG, over every seed's kept paths: how they ended, the mean clipped reward at their final states,
-    and the value of staying there for ever vs the value of the goal, hi / (1 - gamma)."""
+    and the value of staying there for ever vs the value of the goal, hi / (1 - gamma) at the runs' gamma."""
     rows = []
     for dag, mine in group_runs(runs, lambda r: r.dag).items():
         events = pd.Series([p.attrs["event"] for r in mine for p in r.paths]).value_counts()
         final = np.mean([r.paid(p.iloc[[-1]])[0] for r in mine for p in r.paths])
         hi = np.mean([r.reward_range[1] for r in mine])
+        gamma = mine[0].gamma
         rows.append({"dag": dag, **{f"ended_{e}": int(events.get(e, 0)) for e in EVENT_COLORS},
                      "R_final_mean": round(float(final), 3),
                      "value_staying_there": round(float(final) / (1 - gamma), 1),

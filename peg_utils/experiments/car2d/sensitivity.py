@@ -48,12 +48,7 @@ MAIN = {"demos": "all", "delta": car2d.GOAL_TOL, "t_fast": ce.T_FAST, "scale": "
 
 def specs(delta: float, t_fast: float) -> tuple[Spec, ...]:
     """`experiment.SPECS` with goal tolerance ``delta`` in phi1 and phi4 and phi4's deadline ``t_fast``."""
-    if not (delta > 0 and t_fast > 0):
-        raise ValueError(f"delta and t_fast must be > 0, got {delta}, {t_fast}")
-    phi1, phi2, phi3, phi4 = ce.SPECS
-    return (Spec("phi1", f"eventually(d_goal < {delta})", phi1.variables, phi1.description), phi2, phi3,
-            Spec("phi4", f"eventually[0:{t_fast}](d_goal < {delta})", phi4.variables,
-                 f"reach the goal within {t_fast} s"))
+    return ce.make_specs(t_fast, delta)
 
 
 def normalised(raw: pd.DataFrame, scale: str) -> pd.DataFrame:
