@@ -57,8 +57,9 @@ def fit_reward(seed: int, cfg: me.Config):
 
     demos = mir_demos.load_demos()
     specs = me.make_specs(*me.time_limits(me.demo_durations(demos)))
-    _, Z = me.score_demos(demos, specs)
-    res = me.peglearn_reward(demos, Z, learn_graph(Z, eps=cfg.eps), seed=seed, max_epochs=cfg.max_epochs)
+    _, Z = me.score_demos(demos, specs, scales=cfg.scales)
+    res = me.peglearn_reward(demos, Z, learn_graph(Z, eps=cfg.eps), seed=seed, hidden=cfg.reward_hidden,
+                             max_epochs=cfg.max_epochs)
     return res, demo_reward_range(res.reward, [d["states"] for d in demos])
 
 
@@ -77,7 +78,8 @@ def run_agent(job: tuple[str, str, int, me.Config]) -> AgentRun:
     curve = SuccessCurve(me.MirNavEnv, steps, cfg.curve_points, cfg.curve_episodes, seed=CURVE_SEED)
     start = time.perf_counter()
     policy = me.train_agent(algo, res.reward if res else None, reward_range, steps, seed=seed, progress=False,
-                            callback=curve)
+                            callback=curve, gamma=cfg.gamma, n_envs=cfg.ppo_envs if algo == "PPO" else cfg.td3_envs,
+                            td3=cfg.td3)
     seconds = time.perf_counter() - start
     return AgentRun(algo, kind, seed, steps, me.evaluate(policy, n_episodes=cfg.episodes), curve.points, seconds,
                     res.reward if res else None, res.seconds if res else None, reward_range)

@@ -58,8 +58,7 @@ EPS = 0.1
 REWARD_HIDDEN = (512, 512)
 GAMMA = 0.99
 PPO_ENVS, TD3_ENVS = 4, 5
-TD3_KWARGS = {"learning_rate": 5e-4, "batch_size": 256, "gamma": GAMMA, "n_steps": 5,
-              "policy_kwargs": {"net_arch": [256, 256]}}
+TD3_KWARGS = {"learning_rate": 5e-4, "batch_size": 256, "n_steps": 5, "policy_kwargs": {"net_arch": [256, 256]}}
 ACTION_NOISE = 0.3
 
 
@@ -78,7 +77,7 @@ class Config:
     eps: float = EPS
     scales: dict = field(default_factory=lambda: dict(SCALES))
     reward_hidden: tuple = REWARD_HIDDEN
-    gamma: float = GAMMA
+    gamma: float = GAMMA             # PPO's, TD3's and the learned-reward env's terminal rule
     ppo_envs: int = PPO_ENVS
     td3_envs: int = TD3_ENVS
     td3: dict = field(default_factory=lambda: dict(TD3_KWARGS, action_noise=ACTION_NOISE))
@@ -144,10 +143,10 @@ def demo_durations(demos) -> np.ndarray:
     return np.array([(len(d["states"]) - 1) * DT for d in demos if d["outcome"] == "success"])
 
 
-def score_demos(demos, specs, names=None) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Raw robustness Z (m, 5) of every demo and its tanh normalisation with `SCALES`."""
+def score_demos(demos, specs, names=None, scales=SCALES) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Raw robustness Z (m, 5) of every demo and its tanh normalisation with ``scales`` (spec -> scale)."""
     raw = score_matrix(specs, [trace(d) for d in demos], dt=DT, names=names)
-    return raw, normalize(raw, "tanh", scale=SCALES)
+    return raw, normalize(raw, "tanh", scale=dict(scales))
 
 
 def state_bounds() -> tuple[np.ndarray, np.ndarray]:
@@ -159,39 +158,45 @@ def state_bounds() -> tuple[np.ndarray, np.ndarray]:
         env.close()
 
 
-def peglearn_reward(demos, Z, graph: PerformanceGraph, seed: int = 0, **fit_kwargs) -> LfDSTLRewards:
+def peglearn_reward(demos, Z, graph: PerformanceGraph, seed: int = 0, hidden: tuple = REWARD_HIDDEN,
+                    **fit_kwargs) -> LfDSTLRewards:
     """LfD-STL rewards for ``graph`` over the 20-D state (`rewards.lfdstl_continuous`), scaled by the
-    env's observation bounds, with the MLP `REWARD_HIDDEN`. ``seconds`` covers scores and the MLP."""
-    return lfdstl_continuous(graph, Z, [d["states"] for d in demos], *state_bounds(), hidden=REWARD_HIDDEN,
+    env's observation bounds, with an MLP of ``hidden`` widths. ``seconds`` covers scores and the MLP."""
+    return lfdstl_continuous(graph, Z, [d["states"] for d in demos], *state_bounds(), hidden=tuple(hidden),
                              seed=seed, **fit_kwargs)
 
 
-def make_venv(algo: str, reward_fn=None, reward_range=None, seed: int = 0):
-    """Training envs: the expert reward (``reward_fn=None``) or the learned one under the terminal-state
-    rule of `peg_utils.rl.sb3.LearnedRewardVecEnv` (``reward_range``: the demonstrated states')."""
+def make_venv(algo: str, reward_fn=None, reward_range=None, seed: int = 0, n_envs: int | None = None,
+              gamma: float = GAMMA):
+    """Training envs (``n_envs``, default `PPO_ENVS` / `TD3_ENVS`): the expert reward (``reward_fn=None``)
+    or the learned one under the terminal-state rule of `peg_utils.rl.sb3.LearnedRewardVecEnv` at the
+    agent's ``gamma`` (``reward_range``: the demonstrated states')."""
     from stable_baselines3.common.env_util import make_vec_env
 
     from peg_utils.rl.sb3 import LearnedRewardVecEnv
 
-    n_envs = {"PPO": PPO_ENVS, "TD3": TD3_ENVS}[algo]
+    n_envs = n_envs or {"PPO": PPO_ENVS, "TD3": TD3_ENVS}[algo]
     venv = make_vec_env(MirNavEnv, n_envs=n_envs, seed=seed)
-    return venv if reward_fn is None else LearnedRewardVecEnv(venv, reward_fn, GAMMA, reward_range)
+    return venv if reward_fn is None else LearnedRewardVecEnv(venv, reward_fn, gamma, reward_range)
 
 
 def train_agent(algo: str, reward_fn, reward_range, timesteps: int, seed: int = 0, progress: bool = True,
-                callback=None):
-    """Train PPO (sb3 defaults) or TD3 (module doc) on the expert (``reward_fn=None``) or a learned reward."""
+                callback=None, gamma: float = GAMMA, n_envs: int | None = None, td3: dict | None = None):
+    """Train PPO (sb3 defaults but ``gamma``) or TD3 (``td3``: `TD3_KWARGS` with ``action_noise``, the
+    Gaussian exploration noise's sigma) on the expert (``reward_fn=None``) or a learned reward."""
     from peg_utils.rl.sb3 import train
 
     if algo not in ("PPO", "TD3"):
         raise ValueError(f"algo must be 'PPO' or 'TD3', got {algo!r}")
-    venv = make_venv(algo, reward_fn, reward_range, seed)
-    kwargs = {}
+    venv = make_venv(algo, reward_fn, reward_range, seed, n_envs=n_envs, gamma=gamma)
+    kwargs = {"gamma": gamma}
     if algo == "TD3":
         from stable_baselines3.common.noise import NormalActionNoise
 
-        kwargs = {**TD3_KWARGS, "buffer_size": min(1_000_000, int(timesteps)),
-                  "action_noise": NormalActionNoise(np.zeros(2), ACTION_NOISE * np.ones(2))}
+        settings = dict(TD3_KWARGS, action_noise=ACTION_NOISE) if td3 is None else dict(td3)
+        sigma = settings.pop("action_noise")
+        kwargs.update(settings, buffer_size=min(1_000_000, int(timesteps)),
+                      action_noise=NormalActionNoise(np.zeros(2), sigma * np.ones(2)))
     return train(algo, venv, timesteps, seed=seed, desc=algo, progress=progress, callback=callback, **kwargs)
 
 

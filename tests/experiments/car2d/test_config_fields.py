@@ -29,7 +29,8 @@ class Recorder:
 
         def record(name, value=None):
             def spy(*args, **kwargs):
-                self.calls.append((name, repr(args[1:] if name == "score_demos" else args), repr(kwargs)))
+                shown = () if name in ("score_demos", "infer") else args  # (the demos themselves never change)
+                self.calls.append((name, repr(shown), repr(kwargs)))
                 return value(*args, **kwargs) if callable(value) else value
             return spy
 
