@@ -108,10 +108,10 @@ def lfdstl_rewards(demos: GridDemos, method: str, eps: float = EPS, scale: float
     return Rewards(method, res.reward, time.perf_counter() - start, graph, res.weights, res.demo_scores)
 
 
-def rescaled_rewards(demos: GridDemos, method: str) -> Rewards:
+def rescaled_rewards(demos: GridDemos, method: str, eps: float = EPS, scale: float = TANH_SCALE) -> Rewards:
     """LfD-STL rewards with the demonstration scores mapped affinely onto [-1, 1] (best 1, worst -1):
     the DAG's ordering of the demonstrations is kept, the spacing of its scores is not."""
-    res = lfdstl_rewards(demos, method)
+    res = lfdstl_rewards(demos, method, eps, scale)
     r = np.asarray(res.demo_scores, dtype=float)
     span = r.max() - r.min()
     scaled = 2 * (r - r.min()) / span - 1 if span > 0 else np.zeros_like(r)
@@ -137,39 +137,42 @@ def goal_only_rewards(env) -> Rewards:
     return Rewards("goal only", values, 0.0)
 
 
-def infer(demos: GridDemos, method: str, irl_iterations: int = 1000) -> Rewards:
-    """Rewards of ``method`` (one of `METHODS` or `CONTROLS`) from ``demos``."""
+def infer(demos: GridDemos, method: str, irl_iterations: int = 1000, eps: float = EPS,
+          scale: float = TANH_SCALE, gamma: float = GAMMA) -> Rewards:
+    """Rewards of ``method`` (one of `METHODS` or `CONTROLS`) from ``demos``: the DAG methods at ``eps``
+    and tanh ``scale``, IRL fitted at the learner's ``gamma`` (or 1 for the "(γ=1)" variants)."""
     if method in ("peglearn", "manual"):
-        return lfdstl_rewards(demos, method)
+        return lfdstl_rewards(demos, method, eps, scale)
     if method in IRL_METHODS:
-        return irl_rewards(demos, method, irl_iterations)
+        return irl_rewards(demos, method, irl_iterations, discount=gamma)
     if method in ("maxent (γ=1)", "mce (γ=1)"):
         return replace(irl_rewards(demos, method.split()[0], irl_iterations, discount=1.0), method=method)
     if method == "goal only":
         return goal_only_rewards(demos.env)
     if method in RESCALED:
-        return rescaled_rewards(demos, method.split()[0])
+        return rescaled_rewards(demos, method.split()[0], eps, scale)
     raise ValueError(f"method must be one of {METHODS + CONTROLS + RESCALED}, got {method!r}")
 
 
-def train(env, rewards: np.ndarray, seed: int, episodes: int, terminal_values: bool = True):
-    """Double Q on ``rewards`` with training seed ``seed``; ``terminal_values=False`` drops change 2's
-    goal and obstacle values (the learned rewards alone)."""
+def train(env, rewards: np.ndarray, seed: int, episodes: int, terminal_values: bool = True, gamma: float = GAMMA,
+          alpha: float = ALPHA):
+    """Double Q on ``rewards`` with training seed ``seed`` (discount ``gamma``, step size ``alpha``);
+    ``terminal_values=False`` drops change 2's goal and obstacle values (the learned rewards alone)."""
     goal = np.arange(env.n_states) == env.goal
     return rl.double_q_learning(env.P, rewards, env.start, env.terminal, env.horizon, episodes,
                                 goal=goal if terminal_values else None,
                                 unsafe=env.obstacle_mask if terminal_values else None,
-                                gamma=GAMMA, alpha=ALPHA, seed=seed)
+                                gamma=gamma, alpha=alpha, seed=seed)
 
 
 def evaluate(env, rewards: np.ndarray, seeds: int, episodes: int, trials: int = TRIALS,
-             terminal_values: bool = True) -> tuple[list[dict], np.ndarray]:
+             terminal_values: bool = True, gamma: float = GAMMA, alpha: float = ALPHA) -> tuple[list[dict], np.ndarray]:
     """Train Double Q on ``rewards`` with seeds 0..seeds-1 and score each greedy policy on ``trials``
     rollouts (evaluation seed 10_000 + seed, shared by all methods). Returns the rows and the greedy
     policies (seeds, S)."""
     rows, policies = [], []
     for seed in range(seeds):
-        res = train(env, rewards, seed, episodes, terminal_values)
+        res = train(env, rewards, seed, episodes, terminal_values, gamma, alpha)
         success = rl.success_rate(env.P, res.policy, env.start, env.goal, env.terminal, env.horizon,
                                   trials, seed=10_000 + seed)
         rows.append({"seed": seed, "success": success, "train_s": res.train_seconds})
@@ -191,6 +194,19 @@ class Job:
     seeds: int = 1                  # Double-Q training seeds 0..seeds-1
     episodes: int = 1000            # Double-Q episodes per seed
     study: str = "main"             # which part of the notebook the job belongs to
+    settings: tuple = ()            # (name, value) pairs of the Config's fixed settings (`job_settings`)
+
+    def setting(self, name: str, default):
+        return dict(self.settings).get(name, default)
+
+
+#: The fixed settings of `Config` a job runs with (`plan` copies them from the Config into every job).
+SETTINGS = ("irl_iterations", "eps", "tanh_scale", "gamma", "alpha", "trials")
+
+
+def job_settings(cfg: Config) -> tuple:
+    """``cfg``'s `SETTINGS` as (name, value) pairs, hashable, for `Job.settings`."""
+    return tuple((name, getattr(cfg, name)) for name in SETTINGS)
 
 
 @dataclass
@@ -201,21 +217,26 @@ class JobResult:
     rewards: Rewards
 
 
-def run_job(job: Job, irl_iterations: int = 1000) -> JobResult:
-    """Infer the rewards of ``job`` and train its seeds' Double-Q policies per terminal-value setting."""
+def run_job(job: Job, irl_iterations: int | None = None) -> JobResult:
+    """Infer the rewards of ``job`` and train its seeds' Double-Q policies per terminal-value setting,
+    with the job's settings (`Job.settings`; ``irl_iterations``, when given, overrides its own)."""
     demos = load(job.size, job.p, layout=job.layout).first(job.m)
-    rewards = infer(demos, job.method, irl_iterations)
+    gamma, alpha = job.setting("gamma", GAMMA), job.setting("alpha", ALPHA)
+    iterations = irl_iterations if irl_iterations is not None else job.setting("irl_iterations", 1000)
+    rewards = infer(demos, job.method, iterations, job.setting("eps", EPS), job.setting("tanh_scale", TANH_SCALE),
+                    gamma)
     rows, policies = [], {}
     for tv in job.terminal_values:
         evaluated, policies[tv] = evaluate(demos.env, rewards.values, job.seeds, job.episodes,
-                                           terminal_values=tv)
+                                           trials=job.setting("trials", TRIALS), terminal_values=tv,
+                                           gamma=gamma, alpha=alpha)
         label = {"study": job.study, "size": job.size, "p": job.p, "layout": job.layout, "m": job.m,
                  "method": job.method, "terminal_values": tv, "episodes": job.episodes, "reward_s": rewards.seconds}
         rows += [{**label, **row} for row in evaluated]
     return JobResult(job, rows, policies, rewards)
 
 
-def run_jobs(jobs, irl_iterations: int = 1000, n_jobs: int | None = None,
+def run_jobs(jobs, irl_iterations: int | None = None, n_jobs: int | None = None,
              desc: str = "grid runs") -> list[JobResult]:
     """`run_job` over ``jobs`` in parallel (`peg_utils.rl.runs.run_parallel`: every core, or a Dask
     cluster), results in the order of ``jobs`` (`plan` lists the largest grid first, so the workers
@@ -229,20 +250,20 @@ def plan(cfg: Config, sizes=SIZES, p: float = P_MAIN, m: int = DEMOS_PER_GRID) -
     methods at each m of ``cfg.m_values`` except m itself, whose runs come from ``main``), ``ablation``
     (15x15: rescaled demonstration scores; twice the episodes) and ``p`` (8x8 layout 0 at every slip
     probability)."""
-    jobs = []
+    jobs, fixed = [], job_settings(cfg)
     for n in sorted(sizes, reverse=True):
         seeds, episodes = cfg.seeds[n], cfg.episodes[n]
         for k in range(cfg.layouts):
-            jobs += [Job(n, p, k, m, meth, (True, False), seeds, episodes) for meth in METHODS]
-            jobs += [Job(n, p, k, m, meth, (True,), seeds, episodes) for meth in CONTROLS]
+            jobs += [Job(n, p, k, m, meth, (True, False), seeds, episodes, settings=fixed) for meth in METHODS]
+            jobs += [Job(n, p, k, m, meth, (True,), seeds, episodes, settings=fixed) for meth in CONTROLS]
             if n == max(sizes):
-                jobs += [Job(n, p, k, m, meth, (True,), seeds, episodes, "ablation") for meth in RESCALED]
-                jobs += [Job(n, p, k, m, meth, (True,), seeds, 2 * episodes, "ablation")
+                jobs += [Job(n, p, k, m, meth, (True,), seeds, episodes, "ablation", fixed) for meth in RESCALED]
+                jobs += [Job(n, p, k, m, meth, (True,), seeds, 2 * episodes, "ablation", fixed)
                          for meth in ("peglearn", "manual")]
         if n == 8:
-            jobs += [Job(8, p, k, mm, meth, (True,), cfg.m_seeds, episodes, "m")
+            jobs += [Job(8, p, k, mm, meth, (True,), cfg.m_seeds, episodes, "m", fixed)
                      for mm in cfg.m_values if mm != m for k in range(cfg.layouts) for meth in METHODS]
-            jobs += [Job(8, pp, 0, m, meth, (True,), cfg.sweep_seeds, episodes, "p")
+            jobs += [Job(8, pp, 0, m, meth, (True,), cfg.sweep_seeds, episodes, "p", fixed)
                      for pp in SLIPS for meth in METHODS]
     return jobs
 
