@@ -1,6 +1,9 @@
-"""Files that are never left half-written, and never overwritten by accident.
+"""Paths, budgets, and files that are never left half-written nor overwritten by accident.
 
 What the experiments, the CLI and the notebooks' harness share, with no harness in it:
+
+- `ROOT`, the repository; `budget` (``PEG_BUDGET``) and `select_config`, an experiment's
+  configuration for the budget;
 
 - `atomic_write`: one file through a temp file in the same folder, renamed over the old one;
 - `replace_files`: several files written first, then renamed into place together;
@@ -23,6 +26,32 @@ import signal
 import tempfile
 from collections.abc import Callable, Iterable
 from pathlib import Path
+
+#: fast: CI (< 3 min per notebook); full: the committed results; paper: the paper's own training budgets
+#: where they exceed ours (notebook 03; other notebooks run their full budget), results to results/_paper/.
+BUDGETS = ("fast", "full", "paper")
+#: The repository: where data/ and results/ are.
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def budget() -> str:
+    """The run budget from ``PEG_BUDGET`` (default ``full``); anything else is an error."""
+    value = os.environ.get("PEG_BUDGET", "full").strip().lower()
+    if value not in BUDGETS:
+        raise ValueError(f"PEG_BUDGET must be one of {BUDGETS}, got {value!r}")
+    return value
+
+
+def select_config(configs: dict, name: str | None = None):
+    """The configuration of budget ``name`` (default: the current `budget()`) from an experiment's
+    ``CONFIGS = {"fast": Config(...), "full": Config(...)}``; an unknown budget is an error.
+    ``paper`` falls back to ``full`` for an experiment without a paper-scale configuration."""
+    name = budget() if name is None else name
+    if name == "paper" and "paper" not in configs and "full" in configs:
+        name = "full"
+    if name not in configs:
+        raise ValueError(f"budget must be one of {tuple(configs)}, got {name!r}")
+    return configs[name]
 
 
 def _temp_beside(path: Path) -> Path:

@@ -26,34 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import atomic_write
+from ..io import BUDGETS, ROOT, atomic_write, budget, select_config
 
-#: fast: CI (< 3 min per notebook); full: the committed results; paper: the paper's own training budgets
-#: where they exceed ours (notebook 03; other notebooks run their full budget), results to results/_paper/.
-BUDGETS = ("fast", "full", "paper")
-ROOT = Path(__file__).resolve().parents[2]
 #: Set to 1 to let a full-budget run stamp results from a tree with uncommitted changes.
 ALLOW_DIRTY_VARIABLE = "PEG_ALLOW_DIRTY"
-
-
-def budget() -> str:
-    """The run budget from ``PEG_BUDGET`` (default ``full``); anything else is an error."""
-    value = os.environ.get("PEG_BUDGET", "full").strip().lower()
-    if value not in BUDGETS:
-        raise ValueError(f"PEG_BUDGET must be one of {BUDGETS}, got {value!r}")
-    return value
-
-
-def select_config(configs: dict, name: str | None = None):
-    """The configuration of budget ``name`` (default: the current `budget()`) from an experiment's
-    ``CONFIGS = {"fast": Config(...), "full": Config(...)}``; an unknown budget is an error.
-    ``paper`` falls back to ``full`` for an experiment without a paper-scale configuration."""
-    name = budget() if name is None else name
-    if name == "paper" and "paper" not in configs and "full" in configs:
-        name = "full"
-    if name not in configs:
-        raise ValueError(f"budget must be one of {tuple(configs)}, got {name!r}")
-    return configs[name]
 
 
 def config_record(config) -> dict:

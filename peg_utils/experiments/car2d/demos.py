@@ -24,8 +24,7 @@ import numpy as np
 import pandas as pd
 
 from peg_utils.experiments.shared import record_files, verify_files
-from peg_utils.io import staged_folder
-from peg_utils.repro import ROOT
+from peg_utils.io import ROOT, staged_folder
 
 from . import env as car2d
 

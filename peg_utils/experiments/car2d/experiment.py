@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from peg_utils.io import select_config
 from peg_utils.peglearn import PerformanceGraph
-from peg_utils.repro import select_config
 from peg_utils.rewards import LfDSTLRewards, lfdstl_continuous
 from peg_utils.stl import Spec, normalize, score_matrix
 

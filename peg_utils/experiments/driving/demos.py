@@ -28,8 +28,7 @@ import numpy as np
 import pandas as pd
 
 from peg_utils.experiments.shared import record_files, verify_files
-from peg_utils.io import refuse_overwrite, staged_folder
-from peg_utils.repro import ROOT
+from peg_utils.io import ROOT, refuse_overwrite, staged_folder
 from peg_utils.stl import Spec, normalize, score_matrix
 
 from .env import DT, SIGNALS, SPEED_LIMIT, VEHICLE_LENGTH, WHEELBASE, HighwayEnv, Vehicle, lane_centre

@@ -33,8 +33,7 @@ import numpy as np
 import pandas as pd
 
 from peg_utils.experiments.shared import MANIFEST, record_files, verify_files
-from peg_utils.io import refuse_overwrite, staged_folder
-from peg_utils.repro import ROOT
+from peg_utils.io import ROOT, refuse_overwrite, staged_folder
 from peg_utils.stl import Spec, score_matrix
 
 from .env import N_ACTIONS, GridWorldEnv, bfs_distances

@@ -22,8 +22,8 @@ import numpy as np
 import pandas as pd
 
 from peg_utils.baselines import IRL_METHODS, IRLResult, irl
+from peg_utils.io import select_config
 from peg_utils.peglearn import PerformanceGraph, learn_graph
-from peg_utils.repro import select_config
 from peg_utils.rewards import lfdstl_tabular, tabular_rewards
 from peg_utils.rl import tabular as rl
 from peg_utils.rl.runs import run_parallel

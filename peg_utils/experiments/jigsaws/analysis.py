@@ -15,8 +15,8 @@ import numpy as np
 import pandas as pd
 
 from peg_utils.analysis import compare_edges
+from peg_utils.io import select_config
 from peg_utils.peglearn import PerformanceGraph, learn_graph, reduce_graph
-from peg_utils.repro import select_config
 
 from .data import CRITERIA, SKILLS
 

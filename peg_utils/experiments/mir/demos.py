@@ -30,8 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from peg_utils.experiments.shared import record_files, verify_files
-from peg_utils.io import refuse_overwrite, staged_folder
-from peg_utils.repro import ROOT
+from peg_utils.io import ROOT, refuse_overwrite, staged_folder
 
 from .env import DT, MirNavEnv
 
