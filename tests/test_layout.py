@@ -111,3 +111,29 @@ def test_the_top_level_is_small_and_modules_are_short():
             if (n := len(p.read_text().splitlines())) > MAX_LINES}
     assert long == {}, f"modules over {MAX_LINES} lines: split them by job"
 
+
+
+def test_the_design_documents_layout_map_names_every_module():
+    """docs/design.md's map of peg_utils/ lists every module in its folder's entry, so it cannot go stale."""
+    text = (PACKAGE.parent / "docs" / "design.md").read_text()
+    block = text.split("## 2. Layout")[1].split("```")[1]
+    entries, current = {}, None
+    for line in block.splitlines():
+        head = line.strip().split()[0] if line.strip() else ""
+        if head.endswith("/") and line.startswith("  ") and not line.startswith("      "):
+            current = head.rstrip("/")
+            entries.setdefault(current, "")
+        if current is not None:
+            entries[current] += " " + line
+    missing = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = path.relative_to(PACKAGE)
+        if rel.name in ("__init__.py", "__main__.py"):
+            continue
+        if len(rel.parts) == 1 or rel.parts[-2] == "experiments":  # a line of its own
+            found = any(line.strip().startswith(rel.name) for line in block.splitlines())
+        else:
+            found = rel.name in entries.get(rel.parts[-2], "") or rel.name in entries.get(rel.parts[0], "")
+        if not found:
+            missing.append(str(rel))
+    assert missing == [], "modules the layout map in docs/design.md does not list"
