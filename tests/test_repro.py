@@ -328,6 +328,7 @@ def committed_results(results):
 
 
 WRITES = ("from peg_utils import repro\nprint('results in', repro.results_dir())\n"
+          "print('runs kept in', repro.runs_cache('09_x'))\n"
           "import matplotlib\nmatplotlib.use('Agg')\nimport matplotlib.pyplot as plt\n"
           "out = repro.results_dir() / '09_x'\nout.mkdir(parents=True, exist_ok=True)\n"
           "(out / 'runs.csv').write_text('seed,success\\n0,0.0\\n')\n"
@@ -348,6 +349,8 @@ def test_a_run_that_fails_late_leaves_every_committed_file_byte_identical(result
     assert json.loads((failed / "09_x" / "metrics.json").read_text())["rows"][0]["reproduced"] == 2
     assert (failed / "figures" / "09_x.png").exists() and (failed / "09_x.ipynb").exists()
     assert not list(results.glob("_staging-*"))
+    executed = json.loads((failed / "09_x.ipynb").read_text())
+    assert f"runs kept in {results / '_runs' / '09_x'}" in json.dumps(executed)  # not in the staging folder
 
 
 def test_a_successful_run_replaces_the_committed_results_together(results, tmp_path, monkeypatch):

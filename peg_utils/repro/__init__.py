@@ -54,6 +54,19 @@ def results_dir() -> Path:
     return base / variant if variant else base
 
 
+#: Where a notebook's finished runs are kept between invocations (`rl.runs.run_parallel`'s ``cache``);
+#: the harness points it beside the results a run is staged for, so a failed run's jobs are kept too.
+RUNS_VARIABLE = "PEG_RUNS_DIR"
+
+
+def runs_cache(notebook: str) -> Path:
+    """The folder of ``notebook``'s finished runs: ``$PEG_RUNS_DIR/<notebook>``, else
+    ``<results>/_runs/<notebook>`` (git-ignored). A job's file is named by its function, its argument
+    (budget sizes and settings included) and its code, so budgets and code versions never mix."""
+    base = os.environ.get(RUNS_VARIABLE)
+    return (Path(base) if base else results_dir() / "_runs") / notebook
+
+
 def use_results_variant(name: str, reason: str) -> Path:
     """Send the rest of this run's results (figures, metrics.json, the executed notebook) to
     ``<results>/<name>/`` instead of the committed ones, and say why (one line, also to the harness).
@@ -231,4 +244,4 @@ from .summary import README_END, README_START, build_summary, readme_text, summa
 __all__ = ["BUDGETS", "FIGURE_DPI", "ROOT", "MetricsError", "README_END", "README_START", "budget",
            "build_summary", "config_record", "git_commit", "main", "read_metrics", "results_dir",
            "run_notebooks", "save_figure", "seed_everything", "select_config", "stamp_commit", "summary_rows",
-           "readme_text", "use_results_variant", "verdict", "write_metrics"]
+           "readme_text", "runs_cache", "use_results_variant", "verdict", "write_metrics"]

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ..io import commit_moves, tree_moves
 from ..progress import PROGRESS_VARIABLE
-from . import ROOT, budget, results_dir, stamp_commit
+from . import ROOT, RUNS_VARIABLE, budget, results_dir, stamp_commit
 from .provenance import write_environment
 
 #: Where a failed or interrupted run's partial outputs go, under the results root.
@@ -108,7 +108,8 @@ def _run_one(path: str, target: Path) -> tuple[Path, dict]:
     beside = None
     try:
         with _environment(PEG_RESULTS_DIR=str(stage), PEG_RESULTS_VARIANT=None, PEG_RUN_REPORT=str(report),
-                          **{PROGRESS_VARIABLE: "final"}):  # one line per loop in the saved notebook
+                          **{PROGRESS_VARIABLE: "final"},  # one line per loop in the saved notebook
+                          **{RUNS_VARIABLE: os.environ.get(RUNS_VARIABLE) or str(target / "_runs")}):
             pm.execute_notebook(path, str(executed), cwd=str(Path(path).parent), progress_bar=True,
                                 log_output=False, kernel_name="python3")
         info = json.loads(report.read_text()) if report.exists() else {}

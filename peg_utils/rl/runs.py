@@ -16,9 +16,11 @@ variation.
 
 from __future__ import annotations
 
+import functools
 import os
 import uuid
 from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -47,9 +49,9 @@ def _name(desc: str, index: int, item) -> str:
     return f"{desc} job {index} ({text[:80] + '...' if len(text) > 80 else text})"
 
 
-def _run_on_cluster(fn: Callable, items: list, scheduler, desc: str, progress: bool, timeout: float) -> list:
+def _cluster_results(fn: Callable, items: list, scheduler, desc: str, progress: bool, timeout: float):
     """Each item as its own task on the Dask cluster ``scheduler`` (an address or a cluster object),
-    whatever the cluster's size; results in input order.
+    whatever the cluster's size; yields ``(index, result)`` as the tasks finish.
 
     A task whose worker dies is retried by the scheduler up to its ``distributed.scheduler.allowed-failures``
     (default 3) times, then reported here by name with Dask's error; so is a task that raises, and a wait
@@ -63,7 +65,7 @@ def _run_on_cluster(fn: Callable, items: list, scheduler, desc: str, progress: b
         futures = [client.submit(fn, item, key=f"{desc}-{i}-{uuid.uuid4().hex}", pure=False)
                    for i, item in enumerate(items)]
         index = {f.key: i for i, f in enumerate(futures)}
-        pending, results = set(futures), [None] * len(items)
+        pending = set(futures)
         with bar(total=len(items), desc=desc, unit="runs", disable=not progress) as shown:
             try:
                 while pending:
@@ -71,7 +73,7 @@ def _run_on_cluster(fn: Callable, items: list, scheduler, desc: str, progress: b
                     for future in done:
                         i = index[future.key]
                         try:
-                            results[i] = future.result()
+                            result = future.result()
                         except KilledWorker as exc:
                             raise JobError(f"{_name(desc, i, items[i])} was lost: the workers that ran it died "
                                            f"(Dask gave up after its allowed retries): {exc}") from exc
@@ -79,6 +81,7 @@ def _run_on_cluster(fn: Callable, items: list, scheduler, desc: str, progress: b
                             raise JobError(f"{_name(desc, i, items[i])} failed on the cluster: "
                                            f"{type(exc).__name__}: {exc}") from exc
                         shown.update(1)
+                        yield i, result
             except TimeoutError:
                 names = ", ".join(_name(desc, index[f.key], items[index[f.key]]) for f in sorted(
                     pending, key=lambda f: index[f.key])[:5])
@@ -86,11 +89,78 @@ def _run_on_cluster(fn: Callable, items: list, scheduler, desc: str, progress: b
                                f"{' and more' if len(pending) > 5 else ''}") from None
             finally:
                 client.cancel(list(pending))
+
+
+def _run_on_cluster(fn: Callable, items: list, scheduler, desc: str, progress: bool, timeout: float) -> list:
+    """`_cluster_results` in input order."""
+    results = [None] * len(items)
+    for i, result in _cluster_results(fn, items, scheduler, desc, progress, timeout):
+        results[i] = result
     return results
 
 
+def _module_file(name: str) -> Path | None:
+    """The source file of ``peg_utils`` module ``name`` (found by path: nothing is imported), or None."""
+    parts = name.split(".")
+    if parts[0] != "peg_utils":
+        return None
+    base = Path(__file__).resolve().parents[1].joinpath(*parts[1:])
+    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def imported_modules(module: str) -> list[str]:
+    """``module`` and every ``peg_utils`` module it imports, directly or not (read from the sources with
+    `ast`; nothing is imported), sorted."""
+    import ast
+
+    seen, todo = set(), [module]
+    while todo:
+        name = todo.pop()
+        path = _module_file(name) if name not in seen else None
+        if path is None:
+            continue
+        seen.add(name)
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_bytes())):
+            if isinstance(node, ast.Import):
+                todo += [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                anchor = package.rsplit(".", node.level - 1)[0] if node.level else ""
+                base = ".".join(x for x in (anchor, node.module) if x)
+                todo += [base] + [f"{base}.{a.name}" for a in node.names]  # an imported name may be a module
+    return sorted(seen)
+
+
+def code_hash(module: str) -> str:
+    """sha256 of the sources of `imported_modules` of ``module``: the code that can change what a job
+    computes (an edit elsewhere in the package leaves it alone)."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for name in imported_modules(module):
+        digest.update(name.encode() + b"\0" + _module_file(name).read_bytes())
+    return digest.hexdigest()
+
+
+def job_key(fn: Callable, item, code: str) -> str:
+    """The name of a job's saved result: a hash of the function, its argument (e.g. (agent, seed,
+    Config)) and ``code`` (`code_hash` of the function's module)."""
+    import joblib
+
+    return joblib.hash((getattr(fn, "__module__", ""), getattr(fn, "__qualname__", repr(fn)), item, code))
+
+
+def _numbered(fn: Callable, pair):
+    index, item = pair
+    return index, fn(item)
+
+
 def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int | None = None,
-                 scheduler: str | None = None, progress: bool = True, timeout: float | None = None) -> list:
+                 scheduler: str | None = None, progress: bool = True, timeout: float | None = None,
+                 cache: Path | str | None = None) -> list:
     """``[fn(item) for item in items]``, computed in parallel (module doc); results in input order.
 
     Parameters
@@ -105,6 +175,9 @@ def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int 
     progress : show the progress bar
     timeout : seconds a job may run locally, or the cluster may go without returning a result (default
         ``$PEG_JOB_TIMEOUT``, else `DEFAULT_TIMEOUT_S`); past it, `JobError` names the jobs
+    cache : folder of finished jobs. Each job's result is saved there (`job_key`: the function, its item
+        and the code it runs) as soon as it finishes, and a job whose result is there is not run again:
+        a run interrupted or killed loses only its jobs in flight, and the next call finishes the rest.
 
     Raises
     ------
@@ -122,11 +195,47 @@ def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int 
     if n_jobs is not None and (int(n_jobs) != n_jobs or n_jobs < 1):
         raise ValueError(f"n_jobs must be a positive integer, got {n_jobs}")
     limit = _timeout(timeout)
+    if cache is not None:
+        return _run_cached(fn, items, Path(cache), desc, n_jobs, scheduler, progress, limit)
     if scheduler:
         return _run_on_cluster(fn, items, scheduler, desc, progress, limit)
-    out = Parallel(n_jobs=int(n_jobs or os.cpu_count() or 1), return_as="generator", timeout=limit)(
+    workers = int(n_jobs or os.cpu_count() or 1)
+    out = Parallel(n_jobs=workers, return_as="generator", timeout=limit if workers > 1 else None)(
         delayed(fn)(item) for item in items)
     return list(bar(out, total=len(items), desc=desc, unit="runs", disable=not progress))
+
+
+def _run_cached(fn: Callable, items: list, cache: Path, desc: str, n_jobs, scheduler, progress: bool,
+                limit: float) -> list:
+    """`run_parallel` with a folder of finished jobs (its ``cache`` parameter)."""
+    import joblib
+    from joblib import Parallel, delayed
+
+    from ..io import atomic_write
+    from ..progress import progress as bar
+
+    code = code_hash(getattr(fn, "__module__", "") or "")
+    paths = [cache / f"{job_key(fn, item, code)}.pkl" for item in items]
+    results = [joblib.load(p) if p.exists() else None for p in paths]
+    todo = [(i, item) for i, (item, p) in enumerate(zip(items, paths)) if not p.exists()]
+    if todo and len(todo) < len(items):
+        print(f"{desc}: {len(items) - len(todo)} of {len(items)} runs already finished in {cache}; running the other "
+              f"{len(todo)}", flush=True)
+    if not todo:
+        return results
+    cache.mkdir(parents=True, exist_ok=True)
+    if scheduler:  # the cluster's own progress bar; results as they finish, by position in todo
+        finished = ((todo[k][0], result) for k, result in
+                    _cluster_results(fn, [item for _, item in todo], scheduler, desc, progress, limit))
+    else:
+        workers = int(n_jobs or os.cpu_count() or 1)
+        jobs = Parallel(n_jobs=workers, return_as="generator_unordered", timeout=limit if workers > 1 else None)
+        finished = bar(jobs(delayed(functools.partial(_numbered, fn))(pair) for pair in todo),
+                       total=len(todo), desc=desc, unit="runs", disable=not progress)
+    for index, result in finished:
+        atomic_write(paths[index], lambda fh, r=result: joblib.dump(r, fh))  # saved as soon as it is back
+        results[index] = result
+    return results
 
 
 def seed_summary(rates: dict) -> pd.DataFrame:

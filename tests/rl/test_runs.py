@@ -108,3 +108,83 @@ def test_group_runs_orders_groups_and_sorts_each_by_seed():
     assert success_over_seeds(groups).loc["b", "per_seed"] == [0.6, 0.4]
     steps, rates = curve_arrays(groups)["b"]
     assert steps.tolist() == [10, 20] and rates.tolist() == [[0.3, 0.6], [0.2, 0.4]]
+
+
+# ---- runs that resume: finished jobs are saved as they finish and not run again -----------------
+
+def logged(item):
+    """Square ``k``, logging that it ran; fail on ``k == 3`` while the flag file exists; sleep a little."""
+    import time
+    from pathlib import Path
+
+    log, k, flag, pause = item
+    with open(log, "a") as fh:
+        fh.write(f"{k}\n")
+    if k == 3 and Path(flag).exists():
+        raise ValueError("interrupted at 3")
+    time.sleep(pause)
+    return k * k
+
+
+def ran(log) -> list[int]:
+    return [int(x) for x in log.read_text().split()] if log.exists() else []
+
+
+def test_a_failed_run_saves_what_finished_and_the_next_call_runs_only_the_rest(tmp_path, monkeypatch):
+    monkeypatch.delenv(SCHEDULER_VARIABLE, raising=False)
+    log, flag, cache = tmp_path / "log", tmp_path / "flag", tmp_path / "cache"
+    flag.touch()
+    items = [(str(log), k, str(flag), 0.0) for k in range(6)]
+    with pytest.raises(ValueError, match="interrupted at 3"):
+        run_parallel(logged, items, n_jobs=1, progress=False, cache=cache)
+    assert ran(log) == [0, 1, 2, 3] and len(list(cache.glob("*.pkl"))) == 3
+    flag.unlink()
+    assert run_parallel(logged, items, n_jobs=2, progress=False, cache=cache) == [k * k for k in range(6)]
+    assert sorted(ran(log)[4:]) == [3, 4, 5]  # only the missing runs
+    assert run_parallel(logged, items, n_jobs=2, progress=False, cache=cache) == [k * k for k in range(6)]
+    assert len(ran(log)) == 7  # nothing ran again
+    changed = [(str(log), k, str(flag), 0.001) for k in range(6)]  # another setting: another job
+    run_parallel(logged, changed[:1], n_jobs=1, progress=False, cache=cache)
+    assert len(ran(log)) == 8
+
+
+def test_a_killed_run_loses_only_its_jobs_in_flight(tmp_path, monkeypatch):
+    """SIGKILL (no clean-up at all) half way: the finished jobs' files are whole, the next call finishes."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    monkeypatch.delenv(SCHEDULER_VARIABLE, raising=False)
+    log, cache = tmp_path / "log", tmp_path / "cache"
+    items = [(str(log), k, str(tmp_path / "no-flag"), 0.4) for k in range(8)]
+    here = Path(__file__).parent
+    child = (f"import sys; sys.path.insert(0, {str(here)!r}); from test_runs import logged; "
+             f"from peg_utils.rl.runs import run_parallel; "
+             f"run_parallel(logged, {items!r}, n_jobs=1, progress=False, cache={str(cache)!r})")
+    env = {k: v for k, v in os.environ.items() if k != SCHEDULER_VARIABLE}
+    proc = subprocess.Popen([sys.executable, "-c", child], env={**env, "PYTHONPATH": str(here.parents[1])})
+    deadline = time.time() + 60
+    while len(list(cache.glob("*.pkl"))) < 3 and time.time() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    finished = len(list(cache.glob("*.pkl")))
+    assert 3 <= finished < 8 and not list(cache.glob(".*tmp"))
+    assert run_parallel(logged, items, n_jobs=1, progress=False, cache=cache) == [k * k for k in range(8)]
+    assert len(ran(log)) <= 8 + 1  # at most the one job that was in flight ran twice
+
+
+def test_the_code_hash_follows_the_imports():
+    from peg_utils.rl.runs import code_hash, imported_modules
+
+    reached = imported_modules("peg_utils.experiments.mir.agents")
+    assert {"peg_utils.experiments.mir.agents", "peg_utils.experiments.mir.experiment", "peg_utils.experiments.mir.env",
+            "peg_utils.peglearn", "peg_utils.rewards", "peg_utils.rl.sb3", "peg_utils.stl"} <= set(reached)
+    assert "peg_utils.cli" not in reached and "peg_utils.experiments.car2d.env" not in reached
+
+    assert code_hash("peg_utils.stats") == code_hash("peg_utils.stats")
+    assert code_hash("peg_utils.experiments.mir.agents") != code_hash("peg_utils.experiments.car2d.policies")
+    assert code_hash("peg_utils.stats") != code_hash("peg_utils.peglearn")
