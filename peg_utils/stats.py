@@ -9,6 +9,8 @@ judged on the unclipped half-width, which `t_interval` returns.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from scipy import stats
 
@@ -56,7 +58,9 @@ def welch_difference(a, b) -> tuple[float, list[float]]:
     diff = float(a.mean() - b.mean())
     if a.var() == 0 and b.var() == 0:
         return diff, [diff, diff]
-    ci = stats.ttest_ind(a, b, equal_var=False).confidence_interval(LEVEL)
+    with warnings.catch_warnings():  # an arm without spread (all seeds 1.0) is expected, not a precision loss
+        warnings.filterwarnings("ignore", "Precision loss occurred", RuntimeWarning)
+        ci = stats.ttest_ind(a, b, equal_var=False).confidence_interval(LEVEL)
     return diff, clip(ci.low, ci.high, DIFFERENCE_RANGE)
 
 

@@ -1,5 +1,7 @@
 """Notebook 03's run plan, summaries over seeds and the comparisons and budget rule of its report."""
 
+import warnings
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -46,7 +48,9 @@ def test_difference_is_the_welch_interval():
 def test_difference_is_an_interval_when_only_one_arm_has_no_spread():
     """Three seeds at 1.0 against a spread arm: the spread arm's variance still gives a Welch interval."""
     diff, (lo, hi) = mr.difference([1.0, 1.0, 1.0], [0.2, 0.5, 0.8])
-    ref = stats.ttest_ind([1.0, 1.0, 1.0], [0.2, 0.5, 0.8], equal_var=False).confidence_interval(0.95)
+    with warnings.catch_warnings():  # scipy warns of the arm without spread
+        warnings.simplefilter("ignore", RuntimeWarning)
+        ref = stats.ttest_ind([1.0, 1.0, 1.0], [0.2, 0.5, 0.8], equal_var=False).confidence_interval(0.95)
     assert diff == pytest.approx(0.5) and hi - lo > 0.5
     assert (lo, hi) == pytest.approx((max(-1.0, ref.low), min(1.0, ref.high)))  # a difference of rates: in [-1, 1]
 
