@@ -20,10 +20,10 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "peg_utils"
-CORE = {"peglearn", "analysis", "stl", "rewards", "baselines", "plotting", "progress", "io", "stats", "rl"}
+CORE = {"peglearn", "analysis", "stl", "rewards", "baselines", "plotting", "progress", "io", "stats", "paper", "rl"}
 ENTRY_POINTS = {"repro", "cli", "bench", "demos"}
 DISPATCHERS = {"bench", "demos"}
-MAX_TOP_LEVEL_MODULES = 12
+MAX_TOP_LEVEL_MODULES = 13
 MAX_LINES = 400
 
 
@@ -137,3 +137,19 @@ def test_the_design_documents_layout_map_names_every_module():
         if not found:
             missing.append(str(rel))
     assert missing == [], "modules the layout map in docs/design.md does not list"
+
+
+def test_the_papers_numbers_are_typed_in_paper_py_only():
+    """The package's modules take the paper's numbers from peg_utils.paper (one source): a module that
+    defines a PAPER_* constant as a literal fails here."""
+    typed = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        if path.name == "paper.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id.startswith("PAPER")
+                                                    for t in node.targets):
+                literal = isinstance(node.value, ast.Constant | ast.Dict | ast.Tuple | ast.List)
+                if literal:
+                    typed.append(f"{path.relative_to(PACKAGE)}:{node.lineno}")
+    assert typed == [], "PAPER constants typed outside peg_utils/paper.py"

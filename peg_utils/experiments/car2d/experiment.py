@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from peg_utils import paper
 from peg_utils.io import select_config
 from peg_utils.peglearn import PerformanceGraph
 from peg_utils.rewards import LfDSTLRewards, lfdstl_continuous
@@ -64,8 +65,8 @@ def score_demos(demos, names=None, t_fast: float = T_FAST,
     return raw, normalize(raw, "tanh", scale=tanh_scale)
 
 
-#: Sec. 4.1, Fig. "Results for the 2-D autonomous driving simulator" (a): the paper's learned DAG.
-PAPER_EDGES = (("phi1", "phi2"), ("phi1", "phi3"), ("phi1", "phi4"), ("phi2", "phi4"), ("phi3", "phi4"))
+#: The paper's learned DAG (`peg_utils.paper`, Sec. 4.1, Fig. "Results for the 2-D autonomous driving simulator" (a)).
+PAPER_EDGES = paper.CAR2D_EDGES.value
 PAPER_GRAPH = PerformanceGraph.from_edges(SPEC_NAMES, PAPER_EDGES)
 #: The LfD-STL user DAG: hard specs first (App.: the goal "depends on" obstacle and workspace), then
 #: the goal, then reaching it fast.

@@ -26,6 +26,7 @@ import pandas as pd
 import statsmodels.formula.api as smf
 from statsmodels.stats.anova import anova_lm
 
+from peg_utils import paper
 from peg_utils.baselines import hamming, random_levels
 from peg_utils.stats import bonferroni_p, t_critical
 
@@ -33,13 +34,10 @@ from .survey import PRIORITY_COLUMNS, SPECS
 
 AGENTS = ("PH", "KH", "RH")
 N_LEVELS = 3
-#: The paper's numbers (Sec. 4.3, "Analysis"): F(df, 429), p, partial eta^2; marginal means (SE .022).
-PAPER_ANOVA = {"agent": {"df": 2, "F": 34.558, "p": "< .001", "partial_eta2": 0.139},
-               "batch": {"df": 2, "F": 0.172, "p": ".842", "partial_eta2": 0.001},
-               "agent:batch": {"df": 4, "F": 1.605, "p": ".172", "partial_eta2": 0.015},
-               "Residual": {"df": 429}}
-PAPER_MEANS = {"PH": 0.475, "KH": 0.724, "RH": 0.660}
-PAPER_SE = 0.022
+#: The paper's numbers (`peg_utils.paper`, Sec. 4.3 "Analysis"): F(df, 429), p, partial eta^2; marginal means, SE.
+PAPER_ANOVA = paper.SURVEY_ANOVA.value
+PAPER_MEANS = paper.SURVEY_MEANS.value
+PAPER_SE = paper.SURVEY_SE.value
 
 
 def peglearn_levels(graph) -> np.ndarray:

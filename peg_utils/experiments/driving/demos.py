@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from peg_utils import paper
 from peg_utils.experiments.shared import record_files, verify_files
 from peg_utils.io import ROOT, refuse_overwrite, staged_folder
 from peg_utils.stl import Spec, normalize, score_matrix
@@ -51,10 +52,8 @@ SPECS = (
 #: tanh(-1) = -0.76 on every spec, which is what makes the normalised scores comparable.
 TANH_SCALES = {"phi1": 0.3, "phi2": 5 * 0.44704, "phi3": 1.0}
 
-#: The paper's per-batch graphs (App. "CARLA-AMT Survey", Fig. "DAGs for the CARLA simulator experiment").
-PAPER_EDGES = {1: [("phi2", "phi1"), ("phi3", "phi1"), ("phi2", "phi3")],
-               2: [("phi2", "phi1"), ("phi3", "phi1"), ("phi3", "phi2")],
-               3: []}
+#: The paper's per-batch graphs (`peg_utils.paper`, App. "CARLA-AMT Survey").
+PAPER_EDGES = paper.DRIVING_EDGES.value
 
 
 @dataclass(frozen=True)

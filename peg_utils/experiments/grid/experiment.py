@@ -21,6 +21,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pandas as pd
 
+from peg_utils import paper
 from peg_utils.baselines import IRL_METHODS, IRLResult, irl
 from peg_utils.io import select_config
 from peg_utils.peglearn import PerformanceGraph, learn_graph
@@ -42,8 +43,9 @@ RESCALED = ("peglearn (r rescaled)", "manual (r rescaled)")
 EPS, TANH_SCALE = 0.1, 1.0
 #: User-defined DAG of the paper: phi1 -> phi2 -> phi3 and phi1 -> phi3 (edge i -> j: i more important).
 USER_EDGES = (("phi1", "phi2"), ("phi1", "phi3"), ("phi2", "phi3"))
-#: Double Q-learning (paper: gamma 0.8, alpha 0.1, decaying epsilon-greedy) and evaluation settings.
-GAMMA, ALPHA, TRIALS = 0.8, 0.1, 100
+#: Double Q-learning (the paper's gamma and alpha, `peg_utils.paper`; decaying epsilon-greedy) and the
+#: evaluation's trials.
+GAMMA, ALPHA, TRIALS = paper.GRID_GAMMA.value, paper.GRID_ALPHA.value, 100
 #: m*(method): the smallest m whose mean success reaches this fraction of the optimal policy's.
 M_NEEDED_FRACTION = 0.9
 

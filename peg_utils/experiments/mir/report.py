@@ -7,13 +7,14 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from peg_utils import paper
 from peg_utils.plotting import METHOD_COLORS
 from peg_utils.repro.summary import verdict
 from peg_utils.stats import welch_difference
 
-#: The paper's success rates (Sec. 4.2, Fig. "Results for the MiR100 navigation environment").
-PAPER = {"PPO_expert": 0.81, "PPO_peglearn": 0.79, "TD3_expert": 0.93, "TD3_peglearn": 0.90}
-PAPER_DEMO_SUCCESS = 0.50
+#: The paper's success rates and its demonstrations' (`peg_utils.paper`, Sec. 4.2).
+PAPER = paper.value(paper.MIR_SUCCESS)
+PAPER_DEMO_SUCCESS = paper.MIR_DEMO_SUCCESS.value
 LABELS = {"PPO_expert": "PPO, expert reward", "PPO_peglearn": "PPO, PeGLearn reward",
           "TD3_expert": "TD3 (for D4PG), expert reward", "TD3_peglearn": "TD3 (for D4PG), PeGLearn reward"}
 #: The reward's colour (the package's method colours), one line style per algorithm.

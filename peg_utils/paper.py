@@ -1,0 +1,77 @@
+"""The paper's numbers, each typed once, with where in the paper it stands.
+
+Puranic, Deshmukh, Nikolaidis, *Learning Performance Graphs from Demonstrations via Task-Based
+Evaluations* (RA-L 2023; "Sec." is the main text, "App." its appendix). Experiments, claims and tests
+import these names; a number the paper gives is never typed anywhere else. Each entry says what it
+is and where it comes from (section and figure, table or paragraph), in our words.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class PaperValue:
+    """A number of the paper: its value, what it measures and where it stands."""
+
+    value: object
+    what: str
+    where: str
+
+
+def _v(value, what: str, where: str) -> PaperValue:
+    return PaperValue(value, what, where)
+
+
+# ---- Sec. 4.1, comparison with the LfD-STL baseline (grid world, 2D car) -----------------------
+
+GRID_SUCCESS = {
+    "peglearn": _v(0.80, "grid world, p = 0.2: success rate of Double Q on PeGLearn's rewards", "App. Discrete-World"),
+    "manual": _v(0.81, "grid world, p = 0.2: success rate on the user DAG's rewards", "App. Discrete-World"),
+}
+GRID_OVERHEAD_SECONDS = _v(2.0, "PeGLearn adds at most this many seconds to LfD-STL's reward inference",
+                           "App. Discrete-World")
+GRID_GAMMA = _v(0.8, "Double Q-learning's discount in the grid world", "App. Discrete-World")
+GRID_ALPHA = _v(0.1, "Double Q-learning's learning rate in the grid world", "App. Discrete-World")
+DEMONSTRATIONS_BASELINE = _v(8, "demonstrations of the grid world and 2D car comparisons (m)",
+                             "Sec. 4.1, first paragraph")
+FEWER_DEMOS_THAN_IRL = _v(4, "PeGLearn needs at least this many times fewer demonstrations than IRL", "Sec. 4.1")
+CAR2D_EDGES = _v((("phi1", "phi2"), ("phi1", "phi3"), ("phi1", "phi4"), ("phi2", "phi4"), ("phi3", "phi4")),
+                 "the 2D car's learned DAG (edge u -> v: u ranks above v)", "Sec. 4.1, Fig. 2D driving (a)")
+
+# ---- Sec. 4.2, MiR100 navigation ---------------------------------------------------------------
+
+MIR_SUCCESS = {
+    "PPO_expert": _v(0.81, "PPO on the expert reward: success over 100 trials", "Sec. 4.2, results paragraph"),
+    "PPO_peglearn": _v(0.79, "PPO on PeGLearn's reward: success over 100 trials", "Sec. 4.2, results paragraph"),
+    "TD3_expert": _v(0.93, "D4PG on the expert reward (TD3 here): success", "Sec. 4.2, results paragraph"),
+    "TD3_peglearn": _v(0.90, "D4PG on PeGLearn's reward (TD3 here): success", "Sec. 4.2, results paragraph"),
+}
+MIR_DEMO_SUCCESS = _v(0.50, "successful demonstrations: 15 of 30", "Sec. 4.2, demonstrations paragraph")
+MIR_DEMONSTRATIONS = _v(30, "demonstrations, half of them failures", "Sec. 4.2")
+MIR_REWARD_SECONDS = _v(30.0, "PeGLearn extracted the rewards within this many seconds (upper bound)",
+                        "App. MiR100 Navigation Experiment")
+
+# ---- Sec. 4.3, CARLA driving and the AMT user study --------------------------------------------
+
+DRIVING_EDGES = _v({1: [("phi2", "phi1"), ("phi3", "phi1"), ("phi2", "phi3")],
+                    2: [("phi2", "phi1"), ("phi3", "phi1"), ("phi3", "phi2")],
+                    3: []},
+                   "the learned graph of each batch of driving videos", "App. CARLA-AMT Survey, DAG figure")
+SURVEY_PARTICIPANTS = _v(146, "participants kept (150 recruited)", "Sec. 4.3, User Study")
+SURVEY_ANOVA = _v({"agent": {"df": 2, "F": 34.558, "p": "< .001", "partial_eta2": 0.139},
+                   "batch": {"df": 2, "F": 0.172, "p": ".842", "partial_eta2": 0.001},
+                   "agent:batch": {"df": 4, "F": 1.605, "p": ".172", "partial_eta2": 0.015},
+                   "Residual": {"df": 429}},
+                  "two-way ANOVA of the Hamming score, agent x batch", "Sec. 4.3, Analysis")
+SURVEY_MEANS = _v({"PH": 0.475, "KH": 0.724, "RH": 0.660}, "marginal mean Hamming score per agent",
+                  "Sec. 4.3, Analysis")
+SURVEY_SE = _v(0.022, "standard error of each marginal mean", "Sec. 4.3, Analysis")
+
+
+def value(entry: PaperValue | dict):
+    """The bare value(s) of an entry (a dict of entries gives a dict of values)."""
+    if isinstance(entry, dict):
+        return {k: value(v) for k, v in entry.items()}
+    return entry.value
