@@ -216,7 +216,10 @@ def test_scale_forms(tmp_path, capsys, scale, expected):
     (["--normalize", "tanh", "--scale", "-1"], "positive numbers"),
     (["--normalize", "tanh", "--scale", "big"], "use a number"),
     (["--bootstrap", "0"], "positive number of resamples"),
-    (["--min-frequency", "1.5"], "--min-frequency must be in"),
+    (["--bootstrap", "10", "--min-frequency", "1.5"], "--min-frequency must be in"),
+    (["--min-frequency", "0.5"], "--min-frequency needs --bootstrap"),
+    (["--seed", "3"], "--seed needs --bootstrap"),
+    (["--hasse"], "--hasse needs --png"),
 ])
 def test_bad_new_options_exit_2(tmp_path, capsys, args, match):
     code, _, err = run_cli([write(tmp_path, LIKERT), *args], capsys)
@@ -258,3 +261,38 @@ def test_the_method_and_the_cli_import_no_reproduction_stack(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_out_dash_writes_the_json_to_stdout_and_the_report_to_stderr(tmp_path, capsys):
+    csv = write(tmp_path, LIKERT)
+    code, out, err = run_cli([csv, "--rank", "--out", "-"], capsys)
+    assert code == 0 and not (tmp_path / "-").exists()
+    doc = json.loads(out)  # standard output is the JSON alone
+    assert doc["schema"] == "peglearn-graph/1" and "weights (eq. 2)" in err
+
+
+def test_the_json_records_how_it_was_made(tmp_path, capsys):
+    import hashlib
+
+    csv = write(tmp_path, "demo,a,b\nd1,100,0.1\nd2,50,0.2\nd3,80,0.1\n")
+    out = tmp_path / "g.json"
+    assert run_cli([csv, "--eps", "0.5", "--out", out], capsys)[0] == 0
+    made = json.loads(out.read_text())["provenance"]
+    assert made["input_sha256"] == hashlib.sha256(csv.read_bytes()).hexdigest()
+    assert made["id_column"] == "demo" and made["options"]["eps"] == 0.5 and made["package"].startswith("peg_utils ")
+    assert any("spreads differ" in w for w in made["warnings"])  # the raw mixed units were warned about
+
+
+def test_help_gives_the_unit_of_eps_defaults_and_examples(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    assert "units of the" in text and "(default 0)" in text and "examples:" in text and "README" in text
+
+
+def test_the_saturation_warning_never_recommends_the_scale_in_use(tmp_path, capsys):
+    csv = write(tmp_path, "a,b\n" + "".join(f"{10 + v},{v}\n" for v in (-0.1, 0.0, 0.1, 0.05)))  # a far from 0
+    _, _, err = run_cli([csv, "--normalize", "tanh", "--scale", "std"], capsys)
+    assert "tanh saturates 100% of column a" in err and "--scale std" not in err
+    _, _, err = run_cli([csv, "--normalize", "tanh", "--scale", "0.01"], capsys)
+    assert "(or --scale std)" in err

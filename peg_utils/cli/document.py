@@ -1,0 +1,62 @@
+"""The JSON the CLI writes: the graph (`PerformanceGraph.from_dict` loads it back) and how it was made."""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+SCHEMA = "peglearn-graph/1"
+FIELDS = {
+    "schema": "version of this file's layout",
+    "input": "the score CSV the graph was learned from",
+    "m, n": "demonstrations (rows) and specifications (columns) of the input",
+    "eps": "threshold of Alg. 1 and Alg. 2: differences below eps are no edge",
+    "normalization": "how scores were transformed before learning: tanh(score / scale) per spec, or none",
+    "specs": "specification names, in column order",
+    "weights": "eq. 2 node weights |specs| - |ancestors|: higher = more important (roots get n)",
+    "ordering": "specs grouped by weight, most important group first",
+    "edges": "u -> v: u was performed better than v on average (weight = net mean difference); "
+             "frequency = fraction of bootstrap resamples with this edge",
+    "mean_graph": "G', the edge-wise mean of the demonstrations' local graphs (Alg. 2, lines 2-3)",
+    "adjacency": "the DAG: max(0, G'[i, j] - G'[j, i]), zeroed below eps (Alg. 2, lines 4-8)",
+    "bootstrap": "resamples of the demonstrations (with replacement), their seed, and the fraction "
+                 "giving exactly this edge set",
+    "demo_scores": "each demonstration's score r = Z w (normalised scores, eq. 2 weights), best first",
+    "provenance": "the package version, the input file's sha256, the id column, every option as given and the "
+                  "warnings printed",
+}
+
+
+def provenance(path: Path, options: dict, id_column: str | None, warnings: list[str]) -> dict:
+    """How the graph was made: the package version, the input file's sha256, the id column, every
+    option as given, and the warnings printed."""
+    from .. import __version__
+
+    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return {"package": f"peg_utils {__version__}", "input_sha256": digest, "id_column": id_column,
+            "options": {k: (str(v) if isinstance(v, Path) else v) for k, v in options.items()},
+            "warnings": list(warnings)}
+
+
+def graph_document(graph, path: Path, Z: np.ndarray, method: str, scale, boot=None, ranking=None,
+                   made=None) -> dict:
+    """The JSON output: the graph (`PerformanceGraph.to_dict` loads it back) and how it was made
+    (``made``: `provenance`)."""
+    scales = None if method == "none" else ({s: float(scale[s]) for s in graph.specs} if isinstance(scale, dict)
+                                            else {s: float(scale) for s in graph.specs})
+    doc = {"schema": SCHEMA, "fields": FIELDS, "input": str(path), "m": int(Z.shape[0]), "n": int(Z.shape[1]),
+           "eps": graph.eps, "normalization": {"method": method, "scales": scales}, **graph.to_dict(),
+           "ordering": graph.ordering()}
+    if boot is not None:
+        freq = {(u, v): f for u, v, f in boot.edge_frequencies()}
+        doc["edges"] = [{**e, "frequency": freq[(e["from"], e["to"])]} for e in doc["edges"]]
+        doc["bootstrap"] = {"resamples": int(boot.present.shape[0]), "seed": boot.seed, "same_graph": boot.same_graph}
+    if ranking is not None:
+        doc["demo_scores"] = [{"rank": k + 1, "id": i, "score": float(r)} for k, (i, r) in enumerate(ranking)]
+    if made is not None:
+        doc["provenance"] = made
+    return doc
+
+
