@@ -161,13 +161,17 @@ LIKERT = "id,clarity,safety,speed\nr1,6,7,2\nr2,5,7,3\nr3,7,6,1\nr4,6,7,2\n"
 def test_rank_prints_and_writes_every_demonstration_best_first(tmp_path, capsys):
     out = tmp_path / "g.json"
     code, text, _ = run_cli([write(tmp_path, LIKERT), "--rank", "--out", out], capsys)
-    assert code == 0 and "demonstrations by r = Z w (best first):" in text
+    assert code == 0 and "demonstrations by r = Z w / sum(w), the weighted mean score" in text
     doc = json.loads(out.read_text())
     scores = [d["score"] for d in doc["demo_scores"]]
-    assert scores == sorted(scores, reverse=True) and [d["rank"] for d in doc["demo_scores"]] == [1, 2, 3, 4]
+    assert scores == sorted(scores, reverse=True)
+    by_id = {d["id"]: d for d in doc["demo_scores"]}
+    assert by_id["r1"]["rank"] == by_id["r4"]["rank"]  # r1 and r4 have the same ratings: they share a rank
+    assert sorted(d["rank"] for d in doc["demo_scores"]) in ([1, 1, 3, 4], [1, 2, 2, 4], [1, 2, 3, 3])
     w = dict(zip(doc["specs"], doc["weights"]))
-    r2 = 5 * w["clarity"] + 7 * w["safety"] + 3 * w["speed"]
-    assert {d["id"]: d["score"] for d in doc["demo_scores"]}["r2"] == pytest.approx(r2)
+    r2 = (5 * w["clarity"] + 7 * w["safety"] + 3 * w["speed"]) / sum(w.values())
+    assert by_id["r2"]["score"] == pytest.approx(r2)
+    assert f"{by_id['r1']['rank']}= r1" in text.replace("  ", " ")
     assert text.index("r2") < text.index("r3")  # printed in rank order too (r2: 5/7/3 beats r3: 7/6/1)
 
 
@@ -296,3 +300,44 @@ def test_the_saturation_warning_never_recommends_the_scale_in_use(tmp_path, caps
     assert "tanh saturates 100% of column a" in err and "--scale std" not in err
     _, _, err = run_cli([csv, "--normalize", "tanh", "--scale", "0.01"], capsys)
     assert "(or --scale std)" in err
+
+
+MESSY = ('"Demo ID";"Safety (no collisions)";"Speed, m/s";comment\n'
+         "d1;3;1;good run\nd2;2;;missed a rating\nd3;1;2;\nd4;3;0;late\n")
+
+
+def test_a_messy_csv_gets_errors_that_name_the_fix_and_options_that_read_it(tmp_path, capsys):
+    csv = write(tmp_path, MESSY)
+    code, _, err = run_cli([csv], capsys)  # ';'-separated, "Demo ID" as ids: read; the comments are not scores
+    assert code == 2 and "'good run' is not a number; if 'comment' is not a score, pass --ignore 'comment'" in err
+    code, _, err = run_cli([csv, "--ignore", "comment"], capsys)
+    assert code == 2 and "column 'Speed, m/s' is empty (a missing value)" in err and "--missing drop" in err
+    out = tmp_path / "g.json"
+    code, text, err = run_cli([csv, "--ignore", "comment", "--missing", "drop", "--rank", "--out", out], capsys)
+    assert code == 0 and "left out 1 row(s) with a missing value (--missing drop): d2" in err
+    doc = json.loads(out.read_text())
+    assert doc["specs"] == ["Safety (no collisions)", "Speed, m/s"] and doc["m"] == 3
+    assert doc["provenance"]["id_column"] == "Demo ID" and doc["provenance"]["dropped_rows"] == ["d2"]
+    assert {d["id"] for d in doc["demo_scores"]} == {"d1", "d3", "d4"}
+
+
+def test_ids_by_name_by_text_and_a_named_separator(tmp_path, capsys):
+    csv = write(tmp_path, "score_a,run label,score_b\n1,first,2\n3,second,1\n")
+    code, _, err = run_cli([csv, "--id-column", "run label", "--rank"], capsys)
+    assert code == 0
+    code, _, err = run_cli([csv, "--id-column", "nope"], capsys)
+    assert code == 2 and "--id-column 'nope' is not a column" in err
+    text_ids = write(tmp_path, "who,a,b\nann,1,2\nbob,2,1\n", "t.csv")
+    code, _, err = run_cli([text_ids], capsys)
+    assert code == 0 and "column 'who' holds text, so it was read as the demonstration ids" in err
+    tabbed = write(tmp_path, "a|b\n1|2\n2|1\n", "p.csv")
+    assert run_cli([tabbed, "--sep", "|"], capsys)[0] == 0
+    code, _, err = run_cli([write(tmp_path, "a b\n1 2\n2 1 3\n", "s.csv")], capsys)
+    assert code == 2 and "--sep" in err
+
+
+def test_competition_ranking_shares_ranks_and_skips():
+    from peg_utils.cli import rank
+
+    assert [(k, i) for k, i, _ in rank(["a", "b", "c", "d"], [0.5, 0.9, 0.5, 0.1])] == \
+        [(1, "b"), (2, "a"), (2, "c"), (4, "d")]

@@ -1,12 +1,15 @@
 """`peglearn`: learn a performance graph from your own score matrix (CSV).
 
     peglearn scores.csv [--eps 0.1] [--normalize tanh [--scale 1 | 2,1,0.5 | name=2,... | std]]
+                        [--id-column [NAME]] [--ignore COLUMN ...] [--missing drop] [--sep ';']
                         [--rank] [--bootstrap 1000 [--seed 0] [--min-frequency 0.8]]
                         [--out graph.json | --out -] [--png graph.png [--hasse]] [--force] [--version]
 
 The CSV has a header row of specification names and one row per demonstration. A first column
-headed ``id``, ``demo``, ``name``, ``trial`` or left blank holds demonstration ids and is not a
-score (``--id-column`` forces that reading). ``--rank`` ranks the demonstrations by r = Z w;
+headed like ``id``, ``demo``, ``run`` or left blank, or holding text, holds demonstration ids and is
+not a score (``--id-column [NAME]`` chooses the column). ``--sep``, ``--ignore COLUMN ...`` and
+``--missing drop`` read messy files. ``--rank`` ranks the demonstrations by r = Z w / sum(w), ties
+sharing a rank;
 ``--bootstrap N`` says how often each edge recurs when the demonstrations are resampled.
 Malformed input exits with status 2 and one line naming the row and column; so does an option that
 cannot act given the others (``--seed`` or ``--min-frequency`` without ``--bootstrap``, ``--hasse``
@@ -51,8 +54,16 @@ def parser() -> argparse.ArgumentParser:
                    help="normalise scores first: tanh(score / scale) (default none)")
     p.add_argument("--scale", help="tanh scale: a number, one per column (2,1,0.5), name=number pairs, or std "
                                    "(each column's standard deviation); default 1 with --normalize tanh")
-    p.add_argument("--id-column", action="store_true", help="the first column holds ids, not scores")
-    p.add_argument("--rank", action="store_true", help="rank the demonstrations by r = Z w")
+    p.add_argument("--id-column", nargs="?", const=True, default=False, metavar="NAME",
+                   help="the column NAME (or, alone, the first column) holds the demonstration ids, not scores; "
+                        "default: a first column named like id/demo/run or holding text")
+    p.add_argument("--ignore", nargs="+", default=[], metavar="COLUMN", help="columns that are not scores (comments)")
+    p.add_argument("--missing", choices=["error", "drop"], default="error",
+                   help="an empty cell: an error naming it, or drop its row (listed by id) (default error)")
+    p.add_argument("--sep", help="the delimiter (default: the header's own, one of , ; tab |)")
+    p.add_argument("--rank", action="store_true",
+                   help="rank the demonstrations by r = Z w / sum(w), the weighted mean of their (normalised) "
+                        "scores; tied scores share a rank (4=)")
     p.add_argument("--bootstrap", type=int, metavar="N", help="resample the demonstrations N times (e.g. 1000)")
     p.add_argument("--seed", type=int, help="seed of the bootstrap (default 0; needs --bootstrap)")
     p.add_argument("--min-frequency", type=float,
@@ -97,15 +108,15 @@ def main(argv: list[str] | None = None) -> int:
         seed = 0 if args.seed is None else args.seed
         min_frequency = 0.8 if args.min_frequency is None else args.min_frequency
         check_outputs({"--out": None if to_stdout else args.out, "--png": args.png}, args.force)
-        specs, raw, ids, id_column = read_scores(args.scores, args.id_column)
+        read = read_scores(args.scores, args.id_column, args.ignore, args.missing, args.sep)
+        specs, raw, ids = read.specs, read.values, read.ids
         scale = parse_scale(args.scale, specs, raw, args.normalize)
         Z = normalize(raw, args.normalize, [scale[s] for s in specs] if isinstance(scale, dict) else scale)
         graph = learn_graph(Z, args.eps, specs)
         boot = bootstrap_edges(Z, args.eps, args.bootstrap, seed, specs=specs) if args.bootstrap else None
-        r = graph.scores(Z)
-        ranking = sorted(zip(ids, r.tolist()), key=lambda p: -p[1]) if args.rank else None
+        ranking = rank(ids, graph.scores(Z) / graph.weights.sum()) if args.rank else None
         warnings = scale_warnings(specs, raw, args.normalize, scale, args.scale)
-        made = provenance(args.scores, vars(args), id_column, warnings)
+        made = provenance(args.scores, vars(args), read.id_column, warnings, read.dropped, read.notes)
         doc = graph_document(graph, args.scores, Z, args.normalize, scale, boot, ranking, made)
         text = json.dumps(doc, indent=1, allow_nan=False) + "\n" if args.out else None
         image = None
@@ -119,6 +130,8 @@ def main(argv: list[str] | None = None) -> int:
     except (InputError, ValueError) as exc:
         print(f"peglearn: error: {exc}", file=sys.stderr)
         return 2
+    for note in read.notes:
+        print(f"peglearn: note: {note}", file=sys.stderr)
     for warning in warnings:
         print(f"peglearn: warning: {warning}", file=sys.stderr)
     _print_report(graph, boot, ranking, Z, args, seed, report)
@@ -152,10 +165,18 @@ def _print_report(graph, boot, ranking, Z, args, seed: int, out) -> None:
     say("weights (eq. 2): " + ", ".join(f"{s}={w}" for s, w in zip(graph.specs, graph.weights)))
     say("ordering: " + " > ".join(" = ".join(group) for group in graph.ordering()))
     if ranking:
-        say("demonstrations by r = Z w (best first):")
-        width = max(len(i) for i, _ in ranking)
-        for k, (i, score) in enumerate(ranking, start=1):
-            say(f"  {k:>3}. {i:<{width}}  {score:.4g}")
+        say("demonstrations by r = Z w / sum(w), the weighted mean score (best first; = marks a tie):")
+        width = max(len(i) for _, i, _ in ranking)
+        for position, i, score in ranking:
+            tied = sum(1 for p, _, _ in ranking if p == position) > 1
+            say(f"  {str(position) + ('=' if tied else '.'):>4} {i:<{width}}  {score:.4g}")
+
+
+def rank(ids, scores, tol: float = 1e-9) -> list[tuple[int, str, float]]:
+    """(rank, id, score), best first, in competition ranking: scores within ``tol`` share the rank of
+    the first of them, and the next rank skips (1, 2, 2, 4)."""
+    order = sorted(zip(ids, (float(v) for v in scores)), key=lambda p: -p[1])
+    return [(1 + sum(1 for _, other in order if other > score + tol), i, score) for i, score in order]
 
 
 if __name__ == "__main__":

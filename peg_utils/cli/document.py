@@ -23,21 +23,23 @@ FIELDS = {
     "adjacency": "the DAG: max(0, G'[i, j] - G'[j, i]), zeroed below eps (Alg. 2, lines 4-8)",
     "bootstrap": "resamples of the demonstrations (with replacement), their seed, and the fraction "
                  "giving exactly this edge set",
-    "demo_scores": "each demonstration's score r = Z w (normalised scores, eq. 2 weights), best first",
-    "provenance": "the package version, the input file's sha256, the id column, every option as given and the "
-                  "warnings printed",
+    "demo_scores": "each demonstration's score r = Z w / sum(w), the weighted mean of its (normalised) scores "
+                   "with the eq. 2 weights, best first; tied scores share a rank (competition ranking)",
+    "provenance": "the package version, the input file's sha256, the id column, the rows left out for a missing "
+                  "value, every option as given, and the notes and warnings printed",
 }
 
 
-def provenance(path: Path, options: dict, id_column: str | None, warnings: list[str]) -> dict:
-    """How the graph was made: the package version, the input file's sha256, the id column, every
-    option as given, and the warnings printed."""
+def provenance(path: Path, options: dict, id_column: str | None, warnings: list[str], dropped=(), notes=()) -> dict:
+    """How the graph was made: the package version, the input file's sha256, the id column, the rows
+    left out, every option as given, and the notes and warnings printed."""
     from .. import __version__
 
     digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
     return {"package": f"peg_utils {__version__}", "input_sha256": digest, "id_column": id_column,
+            "dropped_rows": list(dropped),
             "options": {k: (str(v) if isinstance(v, Path) else v) for k, v in options.items()},
-            "warnings": list(warnings)}
+            "notes": list(notes), "warnings": list(warnings)}
 
 
 def graph_document(graph, path: Path, Z: np.ndarray, method: str, scale, boot=None, ranking=None,
@@ -54,7 +56,7 @@ def graph_document(graph, path: Path, Z: np.ndarray, method: str, scale, boot=No
         doc["edges"] = [{**e, "frequency": freq[(e["from"], e["to"])]} for e in doc["edges"]]
         doc["bootstrap"] = {"resamples": int(boot.present.shape[0]), "seed": boot.seed, "same_graph": boot.same_graph}
     if ranking is not None:
-        doc["demo_scores"] = [{"rank": k + 1, "id": i, "score": float(r)} for k, (i, r) in enumerate(ranking)]
+        doc["demo_scores"] = [{"rank": k, "id": i, "score": float(r)} for k, i, r in ranking]
     if made is not None:
         doc["provenance"] = made
     return doc

@@ -5,10 +5,11 @@ from __future__ import annotations
 import csv
 import math
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
-ID_HEADERS = {"", "id", "demo", "name", "trial"}
+ID_HEADERS = {"", "id", "demo", "name", "trial", "run", "demo id", "demo_id", "demonstration"}
 #: Warn when raw columns' spreads (std) differ by more than this factor.
 SPREAD_RATIO = 5.0
 #: Warn when more than this fraction of a column has |z / scale| > 2 (tanh beyond 0.96).
@@ -18,50 +19,116 @@ class InputError(Exception):
     """A problem with the user's input, reported as one line and exit status 2."""
 
 
-def read_scores(path: Path, id_column: bool = False) -> tuple[list[str], np.ndarray, list[str], str | None]:
-    """Read a score CSV into (spec names, (m, n) float matrix, demonstration ids, the id column's
-    header or None), validating every cell. Without an id column the ids are "row 2", "row 3", ...
-    (the file's line numbers)."""
+class Scores(NamedTuple):
+    """A score CSV as read: spec names, the (m, n) matrix, an id per row, the id column's header (or
+    None), the rows left out for a missing value (by id), and one-line notes on what was inferred."""
+
+    specs: list[str]
+    values: np.ndarray
+    ids: list[str]
+    id_column: str | None
+    dropped: list[str]
+    notes: list[str]
+
+
+def _delimiter(text: str, sep: str | None) -> str:
+    """``sep`` if given, else the delimiter the header line uses: the one of , ; tab | it has most of."""
+    if sep:
+        return "\t" if sep in ("\\t", "tab") else sep
+    first = text.splitlines()[0] if text.strip() else ""
+    return max(",;\t|", key=first.count) if any(d in first for d in ",;\t|") else ","
+
+
+def read_scores(path: Path, id_column: bool | str = False, ignore=(), missing: str = "error",
+                sep: str | None = None) -> Scores:
+    """Read a score CSV, validating every cell (see `Scores`).
+
+    The delimiter is ``sep`` or the header's (, ; tab |). Ids: the column named ``id_column``, the
+    first column when ``id_column`` is True, when its header is id-like (`ID_HEADERS`, or containing
+    "id"), or when it holds text rather than numbers (a note says so); else "row 2", "row 3", ...
+    (the file's line numbers). ``ignore`` names columns to leave out. An empty cell is a missing value:
+    an error naming row and column, or with ``missing="drop"`` the row is left out (listed by id).
+    Every error names the option that fixes it.
+    """
     try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            rows = [r for r in csv.reader(fh)]
+        text = Path(path).read_text(encoding="utf-8-sig")
+        rows = list(csv.reader(text.splitlines(), delimiter=_delimiter(text, sep)))
     except OSError as exc:
         raise InputError(f"cannot read {path}: {exc.strerror}") from None
     except (UnicodeDecodeError, csv.Error) as exc:
         raise InputError(f"{path} is not a readable CSV: {exc}") from None
-    rows = [r for r in rows if any(cell.strip() for cell in r)]
-    if not rows:
+    numbered = [(r, row) for r, row in enumerate(rows, start=1) if any(cell.strip() for cell in row)]
+    if not numbered:
         raise InputError(f"{path} is empty: expected a header row of spec names and one row per demonstration")
-    header = [h.strip() for h in rows[0]]
+    header = [h.strip() for h in numbered[0][1]]
     if any(header) and all(_is_number(h) for h in header if h):
-        raise InputError(f"{path}: the first row ({', '.join(rows[0][:4])}{', ...' if len(header) > 4 else ''}) "
+        raise InputError(f"{path}: the first row ({', '.join(header[:4])}{', ...' if len(header) > 4 else ''}) "
                          "is numbers, not spec names; add a header row of spec names")
-    skip = 1 if id_column or header[0].lower() in ID_HEADERS else 0
-    specs = header[skip:]
+    body = numbered[1:]
+    for r, row in body:
+        if len(row) != len(header):
+            hint = (" (is the file separated by another character? name it with --sep)"
+                    if len(header) == 1 or len(row) == 1 else "")
+            raise InputError(f"{path}: row {r} has {len(row)} fields, the header has {len(header)}{hint}")
+    notes = []
+    if isinstance(id_column, str):
+        if id_column not in header:
+            raise InputError(f"--id-column {id_column!r} is not a column of {path}; its columns are {header}")
+        id_index = header.index(id_column)
+    elif id_column or header[0].lower() in ID_HEADERS or "id" in header[0].lower().split():
+        id_index = 0
+    elif body and not any(_is_number(row[0]) for _, row in body if row[0].strip()):
+        id_index = 0
+        notes.append(f"column {header[0]!r} holds text, so it was read as the demonstration ids "
+                     "(--id-column NAME chooses another)")
+    else:
+        id_index = None
+    unknown = [c for c in ignore if c not in header]
+    if unknown:
+        raise InputError(f"--ignore {unknown[0]!r} is not a column of {path}; its columns are {header}")
+    keep = [k for k, h in enumerate(header) if k != id_index and h not in ignore]
+    specs = [header[k] for k in keep]
     if not specs:
-        raise InputError(f"{path}: the header has no specification columns")
-    blank = [k + skip + 1 for k, name in enumerate(specs) if not name]
+        hint = "; it has one column: is the file separated by another character? name it with --sep" \
+            if len(header) == 1 else ""
+        raise InputError(f"{path}: the header has no specification columns{hint}")
+    blank = [k + 1 for k in keep if not header[k]]
     if blank:
         raise InputError(f"{path}: column {blank[0]} of the header is blank; name every specification")
     duplicated = sorted({name for name in specs if specs.count(name) > 1})
     if duplicated:
         raise InputError(f"{path}: spec names must be unique, duplicated: {duplicated}")
-    if len(rows) == 1:
+    if not body:
         raise InputError(f"{path} has a header but no demonstration rows")
-    values = np.empty((len(rows) - 1, len(specs)))
-    ids = [row[0].strip() if skip else f"row {r}" for r, row in enumerate(rows[1:], start=2)]
-    for r, row in enumerate(rows[1:], start=2):
-        if len(row) != len(header):
-            raise InputError(f"{path}: row {r} has {len(row)} fields, the header has {len(header)}")
-        for c, cell in enumerate(row[skip:]):
+    values, ids, dropped = [], [], []
+    for r, row in body:
+        rid = row[id_index].strip() if id_index is not None else f"row {r}"
+        cells = [row[k].strip() for k in keep]
+        empty = [specs[c] for c, cell in enumerate(cells) if cell == ""]
+        if empty and missing == "drop":
+            dropped.append(rid)
+            continue
+        if empty:
+            raise InputError(f"{path}: row {r}, column {empty[0]!r} is empty (a missing value); fill it in, or pass "
+                             "--missing drop to leave out incomplete rows")
+        out = []
+        for c, cell in enumerate(cells):
             try:
                 v = float(cell)
             except ValueError:
-                raise InputError(f"{path}: row {r}, column {specs[c]!r}: {cell!r} is not a number") from None
+                raise InputError(f"{path}: row {r}, column {specs[c]!r}: {cell!r} is not a number; if {specs[c]!r} "
+                                 f"is not a score, pass --ignore {specs[c]!r}") from None
             if not math.isfinite(v):
                 raise InputError(f"{path}: row {r}, column {specs[c]!r}: {cell!r} is not a finite number")
-            values[r - 2, c] = v
-    return specs, values, ids, (header[0] if skip else None)
+            out.append(v)
+        values.append(out)
+        ids.append(rid)
+    if dropped:
+        notes.append(f"left out {len(dropped)} row(s) with a missing value (--missing drop): {', '.join(dropped)}")
+    if not values:
+        raise InputError(f"{path}: every row has a missing value, nothing is left to learn from")
+    return Scores(specs, np.array(values, dtype=float), ids, header[id_index] if id_index is not None else None,
+                  dropped, notes)
 
 
 def _is_number(text: str) -> bool:
