@@ -115,14 +115,7 @@ def commit_moves(moves: Iterable[tuple[Path, Path]], remove: Iterable[Path] = ()
 def atomic_write(path: Path, write) -> Path:
     """Write ``path`` through ``write(binary_file)`` (or from bytes / str) into a temp file in the same
     folder, then rename it over ``path``: a failed or interrupted write leaves the old file whole."""
-    path = Path(path)
-    tmp = _write_temp(path, _writer(write))
-    try:
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    return replace_files({Path(path): write})[0]
 
 
 def replace_files(contents: dict) -> list[Path]:
@@ -133,11 +126,10 @@ def replace_files(contents: dict) -> list[Path]:
     try:
         for path, content in contents.items():
             temps.append((_write_temp(Path(path), _writer(content)), Path(path)))
-    except BaseException:
+        return commit_moves(temps)
+    finally:  # whatever was not renamed into place (a failed write or rename) leaves no temp file
         for tmp, _ in temps:
             tmp.unlink(missing_ok=True)
-        raise
-    return commit_moves(temps)
 
 
 def tree_moves(source: Path, target: Path) -> list[tuple[Path, Path]]:

@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections import Counter
 from pathlib import Path
 
 from .. import __version__
@@ -167,16 +168,22 @@ def _print_report(graph, boot, ranking, Z, args, seed: int, out) -> None:
     if ranking:
         say("demonstrations by r = Z w / sum(w), the weighted mean score (best first; = marks a tie):")
         width = max(len(i) for _, i, _ in ranking)
+        shared = Counter(position for position, _, _ in ranking)
         for position, i, score in ranking:
-            tied = sum(1 for p, _, _ in ranking if p == position) > 1
-            say(f"  {str(position) + ('=' if tied else '.'):>4} {i:<{width}}  {score:.4g}")
+            mark = "=" if shared[position] > 1 else "."
+            say(f"  {str(position) + mark:>4} {i:<{width}}  {score:.4g}")
 
 
 def rank(ids, scores, tol: float = 1e-9) -> list[tuple[int, str, float]]:
     """(rank, id, score), best first, in competition ranking: scores within ``tol`` share the rank of
     the first of them, and the next rank skips (1, 2, 2, 4)."""
     order = sorted(zip(ids, (float(v) for v in scores)), key=lambda p: -p[1])
-    return [(1 + sum(1 for _, other in order if other > score + tol), i, score) for i, score in order]
+    out, position, head = [], 0, None
+    for k, (i, score) in enumerate(order):
+        if head is None or score < head - tol:  # a new score: its rank is its place in the order
+            position, head = k + 1, score
+        out.append((position, i, score))
+    return out
 
 
 if __name__ == "__main__":

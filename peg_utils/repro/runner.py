@@ -31,14 +31,19 @@ FAILED = "_failed"
 @contextlib.contextmanager
 def _environment(**values):
     """Set environment variables (None removes one) for the block, then restore them."""
+    def set_all(pairs):
+        for k, v in pairs.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
     old = {k: os.environ.get(k) for k in values}
     try:
-        for k, v in values.items():
-            os.environ.pop(k, None) if v is None else os.environ.__setitem__(k, v)
+        set_all(values)
         yield
     finally:
-        for k, v in old.items():
-            os.environ.pop(k, None) if v is None else os.environ.__setitem__(k, v)
+        set_all(old)
 
 
 @contextlib.contextmanager
