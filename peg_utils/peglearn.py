@@ -7,6 +7,7 @@ numpy and networkx, so a researcher can use it on any score matrix.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -20,6 +21,10 @@ TOL = 1e-9
 #: Working memory of `learn_graph` beyond Z and the (n, n) result: rows are processed in chunks
 #: small enough that the temporaries (about 3 float arrays of n x chunk) stay under this many bytes.
 WORK_BYTES = 256 * 2**20
+
+#: Raw columns whose typical magnitudes (root mean square) differ by more than this factor may be in
+#: different units; ratings on one 1..5 scale never do.
+UNIT_RATIO = 5.0
 
 
 def _check_eps(eps) -> float:
@@ -71,24 +76,10 @@ def _check_specs(specs, n: int) -> tuple[str, ...]:
 
 
 def local_graph(scores, eps: float = 0.0) -> np.ndarray:
-    """Local performance graph of one demonstration (Alg. 1).
+    """Local performance graph of one demonstration's scores (n,) (Alg. 1): (n, n), with
+    ``G[i, j] = scores[i] - scores[j]`` where that is > 0 and >= eps, 0 elsewhere.
 
-    Parameters
-    ----------
-    scores : array-like, shape (n,)
-        The demonstration's score for each specification.
-    eps : float, default 0
-        Threshold: an edge i -> j is added when ``scores[i] - scores[j] >= eps`` (and > 0).
-
-    Returns
-    -------
-    ndarray, shape (n, n)
-        ``G[i, j] = scores[i] - scores[j]`` for the retained pairs, 0 elsewhere.
-
-    Raises
-    ------
-    ValueError
-        If scores is not 1-D, empty, non-numeric or not finite, or eps is invalid.
+    Raises ValueError if scores is not 1-D, empty, non-numeric or not finite, or eps is invalid.
     """
     arr, _ = _as_score_matrix(np.atleast_2d(_as_vector(scores)))
     return _local_graphs(arr, _check_eps(eps))[0]
@@ -160,22 +151,9 @@ def reduce_graph(mean_graph: np.ndarray, eps: float = 0.0) -> np.ndarray:
 
 
 def dag_weights(adjacency) -> np.ndarray:
-    """Node weights of a DAG (eq. 2): ``w(phi) = |Phi| - |ancestors(phi)|``.
-
-    Parameters
-    ----------
-    adjacency : array-like, shape (n, n)
-        ``adjacency[i, j] > 0`` is an edge i -> j.
-
-    Returns
-    -------
-    ndarray of int, shape (n,)
-        Roots get n; a node below all others gets 1 (Lemma: every weight is in [1, n]).
-
-    Raises
-    ------
-    ValueError
-        If adjacency is not square or not acyclic.
+    """Node weights (n,) int of a DAG (eq. 2), ``w(phi) = |Phi| - |ancestors(phi)|``, where
+    ``adjacency[i, j] > 0`` is an edge i -> j. Roots get n; a node below all others gets 1 (Lemma:
+    every weight is in [1, n]). Raises ValueError if adjacency is not square or not acyclic.
     """
     A = np.asarray(adjacency, dtype=float)
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
@@ -295,10 +273,10 @@ class PerformanceGraph:
         graph.add_weighted_edges_from(self.edges())
         return graph
 
-    def scores(self, Z) -> np.ndarray:
-        """Demonstration scores ``r = Z w`` (Sec. 3.1), shape (m,).
-
-        A DataFrame's columns are matched to the specs by name (any order); an array's by position.
+    def scores(self, Z):
+        """Demonstration scores ``r = Z w`` (Sec. 3.1): an ndarray (m,), or for a DataFrame a Series
+        named "score" indexed by its rows (the demonstrations' ids), its columns matched to the specs
+        by name in any order. Refuses NaN/inf, and columns that are not the specs.
         """
         columns = getattr(Z, "columns", None)
         if columns is not None:
@@ -310,7 +288,7 @@ class PerformanceGraph:
         arr, _ = _as_score_matrix(Z)
         if arr.shape[1] != len(self.specs):
             raise ValueError(f"Z has {arr.shape[1]} columns but the graph has {len(self.specs)} specs")
-        return arr @ self.weights
+        return arr @ self.weights if columns is None else (Z.astype(float) @ self.weights).rename("score")
 
     def priorities(self) -> dict[str, int]:
         """Priority level of each spec, 1..k with ties: the highest weight gets level k.
@@ -371,29 +349,51 @@ class PerformanceGraph:
         return cls(specs, eps, matrices["mean_graph"], matrices["adjacency"])
 
 
-def learn_graph(Z, eps: float = 0.0, specs: Sequence[str] | None = None) -> PerformanceGraph:
-    """Learn the performance graph of a score matrix (Alg. 1 for every row, then Alg. 2).
+def learn_graph(Z, eps: float = 0.0, specs: Sequence[str] | None = None,
+                check_scales: bool = True) -> PerformanceGraph:
+    """Learn the performance graph of an (m, n) score matrix (Alg. 1 for every row, then Alg. 2).
 
-    Parameters
-    ----------
-    Z : array-like or DataFrame, shape (m, n)
-        Scores of m demonstrations on n specifications; DataFrame columns name the specs.
-    eps : float, default 0
-        Threshold of Alg. 1 and Alg. 2 (differences >= eps are kept, tolerance 1e-9).
-    specs : sequence of str, optional
-        Spec names (overrides DataFrame columns); default "phi1".."phin".
-
-    Returns
-    -------
-    PerformanceGraph
-
-    Raises
-    ------
-    ValueError
-        Z not 2-D, empty, non-numeric, NaN/inf; eps < 0 or not finite; specs of the wrong
-        length or duplicated.
+    Z is array-like or a DataFrame whose columns name the specs; ``specs`` overrides them (default
+    "phi1".."phin"). eps is the threshold of Alg. 1 and Alg. 2, in Z's units (tolerance `TOL`).
+    With ``check_scales``, a `UserWarning` says when the columns' units decide the graph
+    (`scale_warning`). Raises ValueError on Z not 2-D, empty, non-numeric or NaN/inf, eps < 0 or not
+    finite, specs of the wrong length or duplicated.
     """
     eps = _check_eps(eps)
     arr, names = _as_score_matrix(Z, specs)
     mean = _mean_graph(arr, eps, names)
-    return PerformanceGraph(names, eps, mean, reduce_graph(mean, eps))
+    graph = PerformanceGraph(names, eps, mean, reduce_graph(mean, eps))
+    message = _scale_warning(arr, eps, names, graph.weights) if check_scales else None
+    if message:
+        warnings.warn(message, UserWarning, stacklevel=2)
+    return graph
+
+
+def scale_warning(Z, eps: float = 0.0, specs: Sequence[str] | None = None) -> str | None:
+    """Why the units of Z's columns may decide its graph, or None.
+
+    Raw scores (not all in [-1, 1], where normalised ones lie) are warned about when two columns'
+    typical magnitudes (root mean square) differ by more than `UNIT_RATIO` and rescaling every column
+    to one common magnitude changes the eq. 2 weights, so that a change of unit (m to cm) could reorder
+    the specs. A ratio of spreads would miss columns in different units that spread alike.
+    """
+    eps = _check_eps(eps)
+    arr, names = _as_score_matrix(Z, specs)
+    return _scale_warning(arr, eps, names, learn_graph(arr, eps, names, check_scales=False).weights)
+
+
+def _scale_warning(arr: np.ndarray, eps: float, names: tuple[str, ...], weights: np.ndarray) -> str | None:
+    rms = np.hypot.reduce(arr / np.sqrt(len(arr)), axis=0)  # root mean square; hypot cannot overflow
+    live = rms > 0  # an all-zero column has no unit to compare
+    if np.abs(arr).max() <= 1 or live.sum() < 2 or rms[live].max() <= UNIT_RATIO * rms[live].min():
+        return None
+    common = np.exp(np.log(rms[live]).mean())
+    rescaled = learn_graph(arr * (common / np.where(live, rms, 1.0)), eps, names, check_scales=False)
+    if np.array_equal(rescaled.weights, weights):
+        return None
+    wide, narrow = int(rms.argmax()), int(np.where(live, rms, np.inf).argmin())
+    return (f"columns {names[wide]!r} (typical magnitude {rms[wide]:.3g}) and {names[narrow]!r} "
+            f"({rms[narrow]:.3g}) differ {rms[wide] / rms[narrow]:.0f}x in magnitude, and putting every column "
+            "on one magnitude changes the graph: the units, not the demonstrations, decide it. Put the "
+            "scores on one scale first, e.g. stl.normalize(Z, 'std') or a tanh scale per column "
+            "(stl.normalize(Z, 'tanh', scale=...)); pass check_scales=False if the scales are meant")

@@ -227,36 +227,54 @@ def score_matrix(specs, demos, dt=1.0, names=None):
     return pd.DataFrame(Z, index=index, columns=columns)
 
 
-def _column_scales(scale, columns, n):
-    """Scales as a float scalar or length-n array, validated positive and finite."""
+def _column_names(frame, mask):
+    """Labels of the columns where ``mask`` is true: names for a DataFrame, positions otherwise."""
+    k = np.flatnonzero(mask)
+    return [str(c) for c in frame.columns[k]] if frame is not None else k.tolist()
+
+
+def _column_scales(scale, frame, values):
+    """Scales as a float scalar or one per column, validated positive and finite. ``"std"`` is each
+    column's standard deviation (ddof 0, as the CLI's ``--scale std``), refused for a constant column."""
+    n = values.shape[-1] if values.ndim else 1
+    if isinstance(scale, str) and scale == "std":
+        std = values.std(axis=tuple(range(values.ndim - 1)))  # over the rows (all axes but the last)
+        flat = _column_names(frame, ~(std > 0))
+        if flat:
+            raise ValueError(f"scale 'std': column(s) {flat} are constant, so their spread cannot scale them; "
+                             "drop them or give each column a number")
+        return std
     if isinstance(scale, Mapping):
-        if columns is None:
+        if frame is None:
             raise ValueError("a dict scale needs a DataFrame Z (scales are keyed by column name)")
-        if set(scale) != set(columns):
-            raise ValueError(f"scale keys {sorted(map(str, scale))} must match the columns {list(columns)}")
-        scale = [scale[c] for c in columns]
+        if set(scale) != set(frame.columns):
+            raise ValueError(f"scale keys {sorted(map(str, scale))} must match the columns {list(frame.columns)}")
+        scale = [scale[c] for c in frame.columns]
     try:
-        values = np.asarray(scale, dtype=float)
+        scales = np.asarray(scale, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"scale must be a number or one number per column, got {scale!r}") from None
-    if values.ndim > 1 or (values.ndim == 1 and values.size != n):
-        raise ValueError(f"scale must be a scalar or one value per column ({n}), not shape {values.shape}")
-    if not (np.isfinite(values).all() and (values > 0).all()):
+        raise ValueError(f"scale must be a number, one number per column or 'std', got {scale!r}") from None
+    if scales.ndim > 1 or (scales.ndim == 1 and scales.size != n):
+        raise ValueError(f"scale must be a scalar or one value per column ({n}), not shape {scales.shape}")
+    if not (np.isfinite(scales).all() and (scales > 0).all()):
         raise ValueError(f"scale must be positive and finite, got {scale!r}")
-    return values
+    return scales
 
 
-def normalize(Z, method="tanh", scale=1.0):
-    """Normalise robustness values per spec, ``tanh(Z / scale)``, into (-1, 1).
+def normalize(Z, method="tanh", scale=None):
+    """Normalise robustness values per spec, ``tanh(Z / scale)``, into (-1, 1), so that specs in
+    different units become comparable (Alg. 1 subtracts them).
 
     Parameters
     ----------
     Z : pandas.DataFrame or array-like
         Robustness values; columns (last axis) are specs.
-    method : {"tanh", "none"}, default="tanh"
-        ``"none"`` returns the values unchanged (for ablations).
-    scale : float, sequence or dict, default=1.0
-        A positive scalar, one value per column, or (DataFrame only) a dict keyed by column name.
+    method : {"tanh", "std", "none"}, default="tanh"
+        ``"std"`` is ``"tanh"`` with ``scale="std"``, the CLI's ``--normalize tanh --scale std``;
+        ``"none"`` returns the values unchanged (for ablations; ``scale`` is ignored).
+    scale : float, sequence, dict or "std", optional
+        For ``"tanh"`` (default 1): a positive scalar, one value per column, (DataFrame only) a dict
+        keyed by column name, or ``"std"``, each column's standard deviation (ddof 0).
 
     Returns
     -------
@@ -266,13 +284,25 @@ def normalize(Z, method="tanh", scale=1.0):
     Raises
     ------
     ValueError
-        If ``method`` is unknown, or ``scale`` is not positive and finite or does not fit the columns.
+        If ``method`` is unknown, Z is not numeric or holds NaN or inf, or ``scale`` is given with
+        ``"std"``, is not positive and finite, does not fit the columns, or is ``"std"`` for a
+        constant column.
     """
-    if method not in ("tanh", "none"):
-        raise ValueError(f"unknown normalisation method {method!r}; use 'tanh' or 'none'")
+    if method not in ("tanh", "std", "none"):
+        raise ValueError(f"unknown normalisation method {method!r}; use 'tanh', 'std' or 'none'")
+    if method == "std" and scale is not None:
+        raise ValueError(f"method 'std' sets the scales itself (got scale={scale!r}); use method 'tanh' to give them")
     frame = Z if isinstance(Z, pd.DataFrame) else None
-    values = np.asarray(Z, dtype=float)
-    n = values.shape[-1] if values.ndim else 1
-    scales = _column_scales(scale, None if frame is None else frame.columns, n)
-    out = np.tanh(values / scales) if method == "tanh" else values.copy()
+    try:
+        values = np.asarray(Z, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("Z must hold numbers only") from None
+    bad = _column_names(frame, ~np.isfinite(values).all(axis=tuple(range(values.ndim - 1))))
+    if bad:
+        raise ValueError(f"Z has NaN or inf in column(s) {bad}; drop or fill those rows first")
+    if method == "none":
+        out = values.copy()
+    else:
+        scale = "std" if method == "std" else 1.0 if scale is None else scale
+        out = np.tanh(values / _column_scales(scale, frame, values))
     return out if frame is None else pd.DataFrame(out, index=frame.index, columns=frame.columns)

@@ -1,5 +1,8 @@
 """PeGLearn core: the paper's worked examples, properties (Lemma, Theorem 1, acyclicity), bad input."""
 
+import warnings
+from pathlib import Path
+
 import networkx as nx
 import numpy as np
 import pandas as pd
@@ -9,7 +12,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from peg_utils.bench import literal_learn_graph, literal_local_graph
-from peg_utils.peglearn import PerformanceGraph, dag_weights, learn_graph, local_graph, reduce_graph
+from peg_utils.peglearn import PerformanceGraph, dag_weights, learn_graph, local_graph, reduce_graph, scale_warning
+from peg_utils.stl import normalize
 
 
 def edge_set(A, specs=None):
@@ -153,7 +157,7 @@ eps_values = st.sampled_from([0.0, 0.125, 0.25, 0.5, 1.0, 2.0])
 @settings(max_examples=150, deadline=None)
 @given(score_matrices, eps_values)
 def test_equals_literal_transcription(Z, eps):
-    g = learn_graph(Z, eps)
+    g = learn_graph(Z, eps, check_scales=False)  # arbitrary columns: their units are the point
     Gp, G = literal_learn_graph(Z, eps)
     np.testing.assert_allclose(g.mean_graph, Gp, atol=1e-12)
     np.testing.assert_allclose(g.adjacency, G, atol=1e-12)
@@ -166,7 +170,7 @@ def test_equals_literal_transcription(Z, eps):
     lambda n: arrays(float, (m, n), elements=st.floats(-5, 5)))),
        st.floats(0, 3))
 def test_acyclic_and_lemma(Z, eps):
-    g = learn_graph(Z, eps)
+    g = learn_graph(Z, eps, check_scales=False)  # arbitrary columns: their units are the point
     assert nx.is_directed_acyclic_graph(g.to_networkx())
     n = Z.shape[1]
     assert ((g.weights >= 1) & (g.weights <= n)).all()   # Lemma (and the upper bound n)
@@ -177,7 +181,7 @@ def test_acyclic_and_lemma(Z, eps):
 @given(score_matrices, eps_values, st.data())
 def test_theorem_dominance_preserved(Z, eps, data):
     """Theorem 1: if demo a <= demo b on every spec, then score(a) <= score(b)."""
-    g = learn_graph(Z, eps)
+    g = learn_graph(Z, eps, check_scales=False)  # arbitrary columns: their units are the point
     a = Z[0]
     b = a + data.draw(arrays(float, a.shape, elements=st.integers(0, 16).map(lambda k: k / 8)))
     sa, sb = g.scores(np.vstack([a, b]))
@@ -366,3 +370,86 @@ def test_scores_match_dataframe_columns_by_name():
     np.testing.assert_allclose(g.scores(Z), Z.to_numpy() @ g.weights)
     with pytest.raises(ValueError, match=r"missing \['c'\], unknown \['d'\]"):
         g.scores(Z.rename(columns={"c": "d"}))
+
+
+def test_scores_of_a_dataframe_are_a_series_indexed_by_the_demonstrations():
+    Z = pd.DataFrame({"a": [2.0, 1.0, 0.0], "b": [0.0, 1.0, 0.5]}, index=pd.Index(["d1", "d2", "d3"], name="demo"))
+    g = learn_graph(Z, 0.1)
+    r = g.scores(Z[["b", "a"]])
+    assert isinstance(r, pd.Series) and r.name == "score" and r.index.equals(Z.index)
+    np.testing.assert_allclose(r.to_numpy(), Z.to_numpy() @ g.weights)
+    plain = g.scores(Z.to_numpy())
+    assert type(plain) is np.ndarray
+    np.testing.assert_allclose(plain, r.to_numpy())
+
+
+@pytest.mark.parametrize("Z, match", [
+    (pd.DataFrame({"a": [1.0, np.nan], "b": [0.0, 1.0]}), "NaN or inf"),
+    ([[1.0, np.inf]], "NaN or inf"),
+    (pd.DataFrame({"a": [1.0], "b": [0.0], "c": [2.0]}), r"missing \[\], unknown \['c'\]"),
+])
+def test_scores_refuses_nan_and_columns_that_are_not_the_specs(Z, match):
+    with pytest.raises(ValueError, match=match):
+        learn_graph(pd.DataFrame({"a": [1.0], "b": [0.0]})).scores(Z)
+
+
+# --- units: learn_graph warns when the columns' scales decide the graph ---
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+
+
+def robustness_in_mixed_units(metres_per_unit: float) -> pd.DataFrame:
+    """40 runs on clearance (m or cm), time margin (s), speed margin (m/s or cm/s), heading (degrees)."""
+    rng = np.random.default_rng(0)
+    noise = rng.standard_normal((40, 4))
+    metres = pd.DataFrame(noise * [0.1, 2.5, 0.08, 5.0] + [0.4, 3.0, 0.2, 15.0],
+                          columns=["clearance", "time", "speed", "heading"])
+    return metres.assign(clearance=metres.clearance / metres_per_unit, speed=metres.speed / metres_per_unit)
+
+
+def test_learn_graph_warns_when_units_decide_the_graph():
+    cm, metres = robustness_in_mixed_units(0.01), robustness_in_mixed_units(1.0)
+    assert cm.std().max() / cm.std().min() < 5  # a ratio of spreads (the CLI's 5x) sees nothing
+    with pytest.warns(UserWarning, match=r"'clearance' .* and 'time' .*stl\.normalize\(Z, 'std'\)") as caught:
+        in_cm = learn_graph(cm, 0.1)
+    assert caught[0].filename == __file__  # the warning points at the caller
+    with pytest.warns(UserWarning, match=r"'heading' .* and 'speed'"):
+        in_metres = learn_graph(metres, 0.1)
+    assert in_cm.ordering()[0] == ["clearance"] and in_metres.ordering()[0] == ["heading"]  # what it warns of
+    assert scale_warning(cm, 0.1) == str(caught[0].message)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        learn_graph(cm, 0.1, check_scales=False)
+        unit_free = [learn_graph(normalize(Z, "std"), 0.1).edge_set() for Z in (cm, metres)]
+    assert unit_free[0] == unit_free[1]
+
+
+def test_no_unit_warning_when_rescaling_would_not_change_the_graph():
+    Z = pd.DataFrame({"dist_m": [1500.0, 900.0, 2500.0], "margin_s": [2.0, 1.0, 3.0]})  # 900x, one order
+    assert scale_warning(Z) is None
+
+
+def _likert_and_normalised_inputs():
+    """Typical inputs of the package: Likert ratings (1..7, 1..5) and the tanh-normalised robustness
+    of the grid-world and 2D-car experiments, read from the committed data."""
+    ratings = pd.read_csv(DATA / "examples" / "ratings.csv", index_col=0)
+    survey = pd.read_csv(DATA / "survey" / "simulated_study.csv")
+    car = pd.read_csv(DATA / "demos" / "car2d" / "scores.csv", index_col=0)
+    car_tanh = car[[f"phi{k}_tanh" for k in range(1, 5)]]
+    yield ratings
+    yield ratings.groupby(ratings.index.str.split("_").str[0]).mean()
+    for v in range(1, 6):
+        yield survey[[f"likert_v{v}_phi{k}" for k in (1, 2, 3)]]
+    yield car_tanh
+    yield car_tanh[car["label"] == "good"]  # phi1 near 0, phi3 saturated: 6x apart, yet on one scale
+    for name in ("grid5_p0.2.npz", "grid8_p0.2.npz", "grid15_p0.2.npz"):
+        with np.load(DATA / "demos" / "grid" / name) as f:
+            yield normalize(f["Z"], "tanh")
+
+
+@pytest.mark.parametrize("eps", [0.0, 0.1, 0.5])
+def test_no_unit_warning_on_ratings_or_normalised_scores(eps):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for Z in _likert_and_normalised_inputs():
+            learn_graph(Z, eps)

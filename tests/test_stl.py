@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from peg_utils.cli.scores import parse_scale
 from peg_utils.stl import Spec, normalize, score_matrix
 
 quick = settings(deadline=None, max_examples=60)  # the first call parses the formula
@@ -223,6 +224,19 @@ def test_normalize_ndarray_stays_ndarray():
     assert (np.argsort(normalize(Z), axis=0) == np.argsort(Z, axis=0)).all()  # order within a spec is kept
 
 
+def test_normalize_std_is_the_clis_scale_std():
+    """``normalize(Z, "std")`` is tanh of each column over its standard deviation (ddof 0), what the CLI's
+    ``--normalize tanh --scale std`` computes with `parse_scale`: a unit change of a column is undone."""
+    Z = pd.DataFrame({"dist_m": [1500.0, 900.0, 2500.0], "dist_km": [1.2, 0.4, 2.0]}, index=["a", "b", "c"])
+    out = normalize(Z, "std")
+    assert out.index.equals(Z.index) and out.columns.equals(Z.columns)
+    np.testing.assert_allclose(out.to_numpy(), np.tanh(Z.to_numpy() / Z.to_numpy().std(axis=0)))
+    pd.testing.assert_frame_equal(normalize(Z, "tanh", scale="std"), out)
+    cli = parse_scale("std", list(Z.columns), Z.to_numpy(), "tanh")
+    np.testing.assert_allclose(normalize(Z.to_numpy(), "tanh", [cli[s] for s in Z.columns]), out.to_numpy())
+    np.testing.assert_allclose(normalize(Z.assign(dist_m=Z.dist_m / 1000), "std"), out)
+
+
 @pytest.mark.parametrize(
     ("Z", "kwargs", "match"),
     [(np.ones((2, 2)), {"method": "softmax"}, "unknown normalisation method"),
@@ -233,7 +247,13 @@ def test_normalize_ndarray_stays_ndarray():
      (np.ones((2, 2)), {"scale": [1.0, 2.0, 3.0]}, "one value per column"),
      (np.ones((2, 2)), {"scale": {"a": 1.0}}, "needs a DataFrame"),
      (pd.DataFrame({"a": [1.0], "b": [2.0]}), {"scale": {"a": 1.0}}, "must match the columns"),
-     (np.ones((2, 2)), {"scale": "big"}, "scale must be a number")],
+     (np.ones((2, 2)), {"scale": "big"}, "scale must be a number"),
+     (np.ones((2, 2)), {"method": "std", "scale": 2.0}, "sets the scales itself"),
+     (pd.DataFrame({"a": [1.0, 2.0], "b": [3.0, 3.0]}), {"method": "std"}, r"column\(s\) \['b'\] are constant"),
+     (np.array([[1.0, 2.0], [1.0, 2.0]]), {"scale": "std"}, r"column\(s\) \[0, 1\] are constant"),
+     (np.array([[1.0, np.nan], [2.0, 3.0]]), {}, r"NaN or inf in column\(s\) \[1\]"),
+     (pd.DataFrame({"a": [np.inf], "b": [0.0]}), {"method": "none"}, r"NaN or inf in column\(s\) \['a'\]"),
+     (np.array([["x", "1"]]), {}, "numbers only")],
 )
 def test_normalize_bad_input_raises(Z, kwargs, match):
     with pytest.raises(ValueError, match=match):
