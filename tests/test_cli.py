@@ -231,9 +231,10 @@ def test_bad_new_options_exit_2(tmp_path, capsys, args, match):
 
 
 def test_units_and_saturation_are_warned_about(tmp_path, capsys):
-    metres_km = "dist_m,dist_km\n1500,1.2\n900,0.4\n2500,2.0\n"
-    _, _, err = run_cli([write(tmp_path, metres_km)], capsys)
-    assert "spreads differ" in err and "--normalize tanh --scale std" in err
+    metres_km = "dist_cm,time_s\n100,0.1\n50,0.2\n80,0.1\n"  # on one magnitude, the edge dist -> time goes
+    _, _, err = run_cli([write(tmp_path, metres_km), "--eps", "0.5"], capsys)
+    assert "differ 561x in magnitude" in err and "--normalize tanh --scale std" in err
+    assert err.count("in magnitude") == 1  # one units check, not the CLI's and learn_graph's both
     _, _, err = run_cli([write(tmp_path, LIKERT), "--normalize", "tanh"], capsys)
     assert "tanh saturates" in err and "clarity" in err
     _, _, err = run_cli([write(tmp_path, LIKERT), "--normalize", "tanh", "--scale", "std"], capsys)
@@ -284,7 +285,7 @@ def test_the_json_records_how_it_was_made(tmp_path, capsys):
     made = json.loads(out.read_text())["provenance"]
     assert made["input_sha256"] == hashlib.sha256(csv.read_bytes()).hexdigest()
     assert made["id_column"] == "demo" and made["options"]["eps"] == 0.5 and made["package"].startswith("peg_utils ")
-    assert any("spreads differ" in w for w in made["warnings"])  # the raw mixed units were warned about
+    assert any("in magnitude" in w for w in made["warnings"])  # the raw mixed units were warned about
 
 
 def test_help_gives_the_unit_of_eps_defaults_and_examples(capsys):
@@ -341,3 +342,137 @@ def test_competition_ranking_shares_ranks_and_skips():
 
     assert [(k, i) for k, i, _ in rank(["a", "b", "c", "d"], [0.5, 0.9, 0.5, 0.1])] == \
         [(1, "b"), (2, "a"), (2, "c"), (4, "d")]
+
+
+# ---- the bootstrap beyond the final edges: pairs, clusters, rank intervals --------------------------
+
+def _near_tie_csv(tmp_path):
+    """a and b tie on average (their order flips from resample to resample); both beat c clearly; d is
+    better than c by eps = 0.3 on average (an edge at the eps border)."""
+    import numpy as np
+
+    rng = np.random.default_rng(4)
+    a = 5 + rng.normal(0, 1.5, 30)
+    b = rng.permutation(a)  # the same ratings in another order: equal means
+    d = 2 + rng.permutation(np.repeat([0.2, 0.6], 15))  # over c: Alg. 1 keeps the 0.6s, G'[d, c] = 0.3 = eps
+    rows = "".join(f"r{k},{x:.3f},{y:.3f},2,{z:.3f}\n" for k, (x, y, z) in enumerate(zip(a, b, d)))
+    return write(tmp_path, "id,a,b,c,d\n" + rows)
+
+
+def test_the_bootstrap_reports_every_pair_both_directions_and_the_net_difference(tmp_path, capsys):
+    out = tmp_path / "g.json"
+    code, text, _ = run_cli([_near_tie_csv(tmp_path), "--eps", "0.3", "--bootstrap", "300", "--out", out], capsys)
+    assert code == 0
+    doc = json.loads(out.read_text())
+    pairs = {(p["from"], p["to"]): p for p in doc["bootstrap"]["pairs"]}
+    assert len(pairs) == 6 and all(abs(p["frequency"] + p["reverse_frequency"] + p["neither"] - 1) < 1e-9
+                                   for p in pairs.values())
+    tie = next(p for (u, v), p in pairs.items() if {u, v} == {"a", "b"})
+    assert tie["frequency"] > 0.1 and tie["reverse_frequency"] > 0.1  # the order flips between resamples
+    assert tie["net_interval"][0] < 0 < tie["net_interval"][1] and tie["reading"].startswith("near-tie")
+    assert pairs[("a", "c")]["frequency"] == 1.0 and pairs[("a", "c")]["reading"] == "clear"
+    border = pairs[("d", "c")]  # net difference about eps: in some resamples an edge, in others none
+    assert 0 < border["frequency"] < 1 and border["reverse_frequency"] == 0
+    assert border["net_interval"][0] < 0.3 <= border["net_interval"][1] and "eps border" in border["reading"]
+    section = text.split("both directions seen")[1]
+    assert f"a = {tie['from']}, b = {tie['to']}:" in section and "near-tie" in section
+
+
+def test_weak_edges_are_flagged_and_absent_frequent_edges_are_also_shown(tmp_path, capsys):
+    out = tmp_path / "g.json"
+    code, text, _ = run_cli([_near_tie_csv(tmp_path), "--eps", "0.3", "--bootstrap", "300", "--min-frequency", "0.9",
+                             "--out", out], capsys)
+    doc = json.loads(out.read_text())
+    in_graph = {(e["from"], e["to"]): e for e in doc["edges"]}
+    weak = [e for e in in_graph.values() if e["frequency"] < 0.9]
+    assert weak and all(e["weak"] for e in weak) and not any(e["weak"] for e in in_graph.values() if e not in weak)
+    for e in weak:
+        assert f"{e['from']} -> {e['to']}  " in text and "weak (< 0.9)" in text
+    absent = [p for p in doc["bootstrap"]["pairs"] if not p["in_graph"] and p["frequency"] >= 0.2]
+    assert absent, "the data were made to have an absent edge found often"
+    section = text.split("also seen")[1].split("both directions")[0]
+    assert all(f"a = {p['from']} -> b = {p['to']}" in section for p in absent)
+
+
+CLUSTERED = "id,rater,a,b\n" + "".join(
+    f"{r}{k},{r},{3 if r != 'D' else 1},{2 if r != 'D' else 2}\n" for r in "ABCD" for k in range(10))
+
+
+def test_cluster_resampling_keeps_raters_whole(tmp_path, capsys):
+    """Raters A-C rate a over b, rater D the other way: resampling rows hardly ever loses a -> b, resampling
+    raters loses it whenever D is drawn as often as the others (about a quarter of the resamples)."""
+    csv, out = write(tmp_path, CLUSTERED), tmp_path / "g.json"
+    freq = {}
+    for by_rater in (False, True):
+        out.unlink(missing_ok=True)
+        how = ["--cluster", "rater"] if by_rater else ["--ignore", "rater"]
+        code, text, err = run_cli([csv, "--bootstrap", "400", "--out", out, *how], capsys)
+        assert code == 0, err
+        doc = json.loads(out.read_text())
+        assert doc["specs"] == ["a", "b"]  # the cluster column is not a score
+        freq[by_rater] = doc["edges"][0]["frequency"]
+    assert freq[False] > 0.99 and 0.6 < freq[True] < 0.9
+    assert doc["bootstrap"]["cluster"] == "rater" and "whole clusters of 'rater'" in text
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--cluster", "rater"], "--cluster needs --bootstrap"),
+    (["--bootstrap", "10", "--cluster", "nope"], "--cluster 'nope' is not a column"),
+])
+def test_bad_cluster_options_exit_2(tmp_path, capsys, args, match):
+    code, _, err = run_cli([write(tmp_path, CLUSTERED), *args], capsys)
+    assert code == 2 and match in err
+
+
+def test_one_cluster_and_an_empty_label_are_named(tmp_path, capsys):
+    one = write(tmp_path, "rater,a,b\nA,1,2\nA,2,1\n", "one.csv")
+    code, _, err = run_cli([one, "--bootstrap", "10", "--cluster", "rater"], capsys)
+    assert code == 2 and "has one value ('A')" in err
+    empty = write(tmp_path, "rater,a,b\nA,1,2\n,2,1\n", "empty.csv")
+    code, _, err = run_cli([empty, "--bootstrap", "10", "--cluster", "rater"], capsys)
+    assert code == 2 and "row 3, column 'rater' (--cluster) is empty" in err
+
+
+def test_rank_intervals_are_the_ranks_under_each_resamples_graph(tmp_path, capsys):
+    """Checked against a plain loop: the same resamples (bootstrap_edges' documented draws), learn_graph
+    on each, the same scores ranked under its weights."""
+    import numpy as np
+
+    from peg_utils.cli import rank
+    from peg_utils.peglearn import learn_graph
+
+    csv, out = _near_tie_csv(tmp_path), tmp_path / "g.json"
+    code, text, _ = run_cli([csv, "--eps", "0.3", "--bootstrap", "200", "--seed", "5", "--rank", "--out", out],
+                            capsys)
+    assert code == 0 and "95% rank interval" in text and "graph relearned on each resample" in text
+    doc = json.loads(out.read_text())
+    Z = np.array([[float(c) for c in line.split(",")[1:]] for line in csv.read_text().splitlines()[1:]])
+    ids = [f"r{k}" for k in range(len(Z))]
+    rng = np.random.default_rng(5)
+    ranks, nets = [], []
+    for _ in range(200):
+        g = learn_graph(Z[rng.integers(0, len(Z), size=len(Z))], 0.3, doc["specs"])
+        ranks.append({i: k for k, i, _ in rank(ids, Z @ g.weights / g.weights.sum())})
+        nets.append(g.mean_graph - g.mean_graph.T)
+    for d in doc["demo_scores"]:
+        lo, hi = np.quantile([r[d["id"]] for r in ranks], [0.025, 0.975], method="inverted_cdf")
+        assert d["rank_interval"] == [lo, hi] == doc["bootstrap"]["rank_intervals"][d["id"]]
+    assert any(lo < hi for lo, hi in doc["bootstrap"]["rank_intervals"].values())
+    index = {s: k for k, s in enumerate(doc["specs"])}
+    for p in doc["bootstrap"]["pairs"]:
+        net = np.array(nets)[:, index[p["from"]], index[p["to"]]]
+        assert p["net_mean"] == pytest.approx(net.mean(), abs=1e-9)
+
+
+def test_vectorised_weights_and_ranks_match_the_plain_ones():
+    import numpy as np
+
+    from peg_utils.cli.uncertainty import competition_ranks, resample_weights
+    from peg_utils.peglearn import dag_weights
+
+    rng = np.random.default_rng(0)
+    order = [rng.permutation(6) for _ in range(20)]  # random DAGs: a random upper triangle, specs shuffled
+    graphs = [np.triu(rng.random((6, 6)) < 0.4, 1)[np.ix_(np.argsort(p), np.argsort(p))] for p in order]
+    assert resample_weights(np.array(graphs)).tolist() == [dag_weights(a).tolist() for a in graphs]
+    S = np.array([[0.5, 1.0], [0.9, 1.0], [0.5, 0.2], [0.1, 1.0]])
+    assert competition_ranks(S).T.tolist() == [[2, 1, 2, 4], [1, 1, 4, 1]]

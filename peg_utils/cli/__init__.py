@@ -2,7 +2,7 @@
 
     peglearn scores.csv [--eps 0.1] [--normalize tanh [--scale 1 | 2,1,0.5 | name=2,... | std]]
                         [--id-column [NAME]] [--ignore COLUMN ...] [--missing drop] [--sep ';']
-                        [--rank] [--bootstrap 1000 [--seed 0] [--min-frequency 0.8]]
+                        [--rank] [--bootstrap 1000 [--seed 0] [--min-frequency 0.8] [--cluster COLUMN]]
                         [--out graph.json | --out -] [--png graph.png [--hasse]] [--force] [--version]
 
 The CSV has a header row of specification names and one row per demonstration. A first column
@@ -10,15 +10,18 @@ headed like ``id``, ``demo``, ``run`` or left blank, or holding text, holds demo
 not a score (``--id-column [NAME]`` chooses the column). ``--sep``, ``--ignore COLUMN ...`` and
 ``--missing drop`` read messy files. ``--rank`` ranks the demonstrations by r = Z w / sum(w), ties
 sharing a rank;
-``--bootstrap N`` says how often each edge recurs when the demonstrations are resampled.
+``--bootstrap N`` says how often each edge recurs when the demonstrations (or, with ``--cluster
+COLUMN``, whole clusters such as raters) are resampled, how often every pair of specs is ordered
+either way and by how much (the net mean difference with its 95% interval, so a tie at the eps border
+shows beside a reversal), and, with ``--rank``, each demonstration's 95% rank interval.
 Malformed input exits with status 2 and one line naming the row and column; so does an option that
-cannot act given the others (``--seed`` or ``--min-frequency`` without ``--bootstrap``, ``--hasse``
-without ``--png``). Output paths are checked before any work; outputs are written atomically (a temp
+cannot act given the others (``--seed``, ``--min-frequency`` or ``--cluster`` without ``--bootstrap``,
+``--hasse`` without ``--png``). Output paths are checked before any work; outputs are written atomically (a temp
 file renamed over the target), so a failed write keeps the previous file; existing outputs are kept
 unless ``--force``. ``--out -`` writes the JSON to standard output (the report then goes to standard
 error). The JSON records how it was made: package version, the input's sha256, the id column, every
-option and the warnings printed. Warnings (stderr) flag raw columns whose spreads differ by more than
-5x and tanh scales that saturate most of a column. README, "PeGLearn on your own scores", says how
+option and the warnings printed. Warnings (stderr) flag raw columns whose units decide the graph
+(`peglearn.scale_warning`) and tanh scales that saturate most of a column. README, "PeGLearn on your own scores", says how
 to choose eps and scales.
 """
 
@@ -30,6 +33,8 @@ import sys
 from collections import Counter
 from pathlib import Path
 
+import numpy as np
+
 from .. import __version__
 
 EPILOG = """eps is in the units of the scores the graph is learned on: of the raw scores, or of tanh(score /
@@ -38,7 +43,7 @@ scale) in (-1, 1) with --normalize tanh. A difference below eps is no edge; 0 ke
 of the range; for Likert means, eps < 1 / (number of raters) changes nothing.
 
 examples:
-  peglearn ratings.csv --rank --bootstrap 1000 --png graph.png --out graph.json
+  peglearn ratings.csv --rank --bootstrap 1000 --cluster rater --png graph.png --out graph.json
   peglearn robustness.csv --normalize tanh --scale std --eps 0.05 --out -
 
 More: the README's section "PeGLearn on your own scores"."""
@@ -70,7 +75,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--min-frequency", type=float,
                    help="in the drawing, dash edges found in fewer bootstrap resamples (default 0.8; needs "
                         "--bootstrap)")
-    p.add_argument("--hasse", action="store_true", help="draw without transitive edges (needs --png)")
+    p.add_argument("--cluster", metavar="COLUMN",
+                   help="resample whole clusters (the rows sharing this column's value, e.g. a rater or subject) "
+                        "instead of single rows; the column is not a score (needs --bootstrap)")
+    p.add_argument("--hasse", action="store_true",
+                   help="draw without transitive edges, keeping edges under --min-frequency (needs --png)")
     p.add_argument("--out", type=Path, help="write the graph as JSON here ('-': standard output)")
     p.add_argument("--png", type=Path, help="draw the graph here (.png at 300 dpi, .pdf or .svg as vectors)")
     p.add_argument("--force", action="store_true", help="overwrite existing --out / --png files")
@@ -82,9 +91,11 @@ def _refuse_inert(args) -> None:
     """An option that cannot act given the others is an error, with the reason."""
     from .scores import InputError
 
-    if args.bootstrap is None and (args.seed is not None or args.min_frequency is not None):
-        flag = "--seed" if args.seed is not None else "--min-frequency"
-        raise InputError(f"{flag} needs --bootstrap N: without resamples there is nothing to seed or count")
+    given = [f for f, v in (("--seed", args.seed), ("--min-frequency", args.min_frequency),
+                            ("--cluster", args.cluster)) if v is not None]
+    if args.bootstrap is None and given:
+        raise InputError(f"{given[0]} needs --bootstrap N: without resamples there is nothing to seed, count or "
+                         "resample by cluster")
     if args.hasse and args.png is None:
         raise InputError("--hasse needs --png: it changes only the drawing")
     if args.bootstrap is not None and args.bootstrap < 1:
@@ -100,6 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     from .document import graph_document, provenance
     from .output import check_outputs, render_graph, write_output
     from .scores import InputError, parse_scale, read_scores, scale_warnings
+    from .uncertainty import demo_scores, net_differences, rank_intervals
 
     args = parser().parse_args(argv)
     to_stdout = args.out is not None and str(args.out) == "-"
@@ -109,16 +121,19 @@ def main(argv: list[str] | None = None) -> int:
         seed = 0 if args.seed is None else args.seed
         min_frequency = 0.8 if args.min_frequency is None else args.min_frequency
         check_outputs({"--out": None if to_stdout else args.out, "--png": args.png}, args.force)
-        read = read_scores(args.scores, args.id_column, args.ignore, args.missing, args.sep)
+        read = read_scores(args.scores, args.id_column, args.ignore, args.missing, args.sep, args.cluster)
         specs, raw, ids = read.specs, read.values, read.ids
         scale = parse_scale(args.scale, specs, raw, args.normalize)
         Z = normalize(raw, args.normalize, [scale[s] for s in specs] if isinstance(scale, dict) else scale)
-        graph = learn_graph(Z, args.eps, specs)
-        boot = bootstrap_edges(Z, args.eps, args.bootstrap, seed, specs=specs) if args.bootstrap else None
-        ranking = rank(ids, graph.scores(Z) / graph.weights.sum()) if args.rank else None
-        warnings = scale_warnings(specs, raw, args.normalize, scale, args.scale)
+        graph = learn_graph(Z, args.eps, specs, check_scales=False)  # scale_warnings reports it, once
+        boot = bootstrap_edges(Z, args.eps, args.bootstrap, seed, read.clusters, specs) if args.bootstrap else None
+        net = net_differences(Z, boot, read.clusters) if boot else None
+        ranking = rank(ids, demo_scores(Z, graph.weights)) if args.rank else None
+        intervals = rank_intervals(Z, boot.present) if boot and ranking else None
+        warnings = scale_warnings(specs, raw, args.normalize, scale, args.scale, args.eps)
         made = provenance(args.scores, vars(args), read.id_column, warnings, read.dropped, read.notes)
-        doc = graph_document(graph, args.scores, Z, args.normalize, scale, boot, ranking, made)
+        summary = bootstrap_summary(boot, net, ids, intervals, min_frequency, args.cluster) if boot else None
+        doc = graph_document(graph, args.scores, Z, args.normalize, scale, boot, ranking, made, summary)
         text = json.dumps(doc, indent=1, allow_nan=False) + "\n" if args.out else None
         image = None
         if args.png:
@@ -135,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"peglearn: note: {note}", file=sys.stderr)
     for warning in warnings:
         print(f"peglearn: warning: {warning}", file=sys.stderr)
-    _print_report(graph, boot, ranking, Z, args, seed, report)
+    _print_report(graph, doc, Z, args, seed, report)
     try:
         if to_stdout:
             sys.stdout.write(text)
@@ -149,41 +164,79 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _print_report(graph, boot, ranking, Z, args, seed: int, out) -> None:
-    """The human-readable report: edges, weights, ordering, and the ranking when asked for."""
+def bootstrap_summary(boot, net, ids, intervals, min_frequency: float, cluster: str | None) -> dict:
+    """The bootstrap beyond the final edges, for the report and the JSON: every pair's directions and net
+    difference, the top group's frequency, and each demonstration's rank interval (by id)."""
+    from .uncertainty import pair_report, top_group_frequency
+
+    out = {"cluster": cluster, "min_frequency": min_frequency, "top_group": top_group_frequency(boot),
+           "pairs": pair_report(boot, net)}
+    if intervals is not None:
+        out["rank_intervals"] = {i: [int(lo), int(hi)] for i, (lo, hi) in zip(ids, intervals)}
+    return out
+
+
+def _print_report(graph, doc, Z, args, seed: int, out) -> None:
+    """The human-readable report: edges, weights, ordering, what the bootstrap adds, and the ranking."""
+    from .uncertainty import ALSO_SEEN
+
     def say(line=""):
         print(line, file=out)
 
+    def net(p):
+        lo, hi = p["net_interval"]
+        return f"net G'[a,b] - G'[b,a] = {p['net_mean']:.3g} [{lo:.3g}, {hi:.3g}]: {p['reading']}"
+
+    boot = doc.get("bootstrap")
     say(f"{Z.shape[0]} demonstrations x {Z.shape[1]} specifications, eps = {args.eps:g}")
-    freq = {(u, v): f for u, v, f in boot.edge_frequencies()} if boot else {}
     say("edges (better -> worse, weight" + (f", frequency in {args.bootstrap} resamples):" if boot else "):"))
-    for u, v, w in graph.edges():
-        say(f"  {u} -> {v}  {w:.4g}" + (f"  {freq[(u, v)]:.2f}" if boot else ""))
-    if not graph.edges():
+    for e in doc["edges"]:
+        weak = boot and e["frequency"] < boot["min_frequency"]
+        say(f"  {e['from']} -> {e['to']}  {e['weight']:.4g}" + (f"  {e['frequency']:.2f}" if boot else "")
+            + (f"  weak (< {boot['min_frequency']:g})" if weak else ""))
+    if not doc["edges"]:
         say("  (none)")
     if boot:
-        say(f"the exact edge set recurs in {boot.same_graph:.0%} of the resamples (seed {seed})")
+        unit = f"whole clusters of {args.cluster!r}" if args.cluster else "demonstrations (rows)"
+        say(f"bootstrap: {args.bootstrap} resamples of the {unit} with replacement (seed {seed}), the graph "
+            "relearned on each")
+        say(f"  the exact edge set recurs in {boot['same_graph']:.0%} of them, the top group "
+            f"({' = '.join(graph.ordering()[0])}) in {boot['top_group']:.0%}")
+        seen = [p for p in boot["pairs"] if not p["in_graph"] and p["frequency"] >= ALSO_SEEN]
+        say(f"  also seen (not in the graph, in >= {ALSO_SEEN:.0%} of resamples):" + ("" if seen else " none"))
+        for p in seen:
+            say(f"    a = {p['from']} -> b = {p['to']}  {p['frequency']:.2f}; {net(p)}")
+        both = [p for p in boot["pairs"] if p["frequency"] > 0 and p["reverse_frequency"] > 0]
+        say("  both directions seen (net difference with its 95% interval over the resamples):"
+            + ("" if both else " none"))
+        for p in both:
+            say(f"    a = {p['from']}, b = {p['to']}: a -> b {p['frequency']:.2f}, "
+                f"b -> a {p['reverse_frequency']:.2f}, neither {p['neither']:.2f}; {net(p)}")
     say("weights (eq. 2): " + ", ".join(f"{s}={w}" for s, w in zip(graph.specs, graph.weights)))
     say("ordering: " + " > ".join(" = ".join(group) for group in graph.ordering()))
+    ranking = doc.get("demo_scores")
     if ranking:
         say("demonstrations by r = Z w / sum(w), the weighted mean score (best first; = marks a tie):")
-        width = max(len(i) for _, i, _ in ranking)
-        shared = Counter(position for position, _, _ in ranking)
-        for position, i, score in ranking:
-            mark = "=" if shared[position] > 1 else "."
-            say(f"  {str(position) + mark:>4} {i:<{width}}  {score:.4g}")
+        intervals = boot and boot.get("rank_intervals")
+        if intervals:
+            say("  [95% rank interval: the rank of the same scores under the graph relearned on each resample; it "
+                "covers the graph's uncertainty, not the scores']")
+        width = max(len(d["id"]) for d in ranking)
+        shared = Counter(d["rank"] for d in ranking)
+        for d in ranking:
+            mark = "=" if shared[d["rank"]] > 1 else "."
+            band = f"  [{intervals[d['id']][0]}-{intervals[d['id']][1]}]" if intervals else ""
+            say(f"  {str(d['rank']) + mark:>4} {d['id']:<{width}}  {d['score']:.4g}{band}")
 
 
 def rank(ids, scores, tol: float = 1e-9) -> list[tuple[int, str, float]]:
-    """(rank, id, score), best first, in competition ranking: scores within ``tol`` share the rank of
-    the first of them, and the next rank skips (1, 2, 2, 4)."""
-    order = sorted(zip(ids, (float(v) for v in scores)), key=lambda p: -p[1])
-    out, position, head = [], 0, None
-    for k, (i, score) in enumerate(order):
-        if head is None or score < head - tol:  # a new score: its rank is its place in the order
-            position, head = k + 1, score
-        out.append((position, i, score))
-    return out
+    """(rank, id, score), best first, in competition ranking (`uncertainty.competition_ranks`): a score
+    within ``tol`` of the one before it shares its rank, and the next rank skips (1, 2, 2, 4)."""
+    from .uncertainty import competition_ranks
+
+    scores = np.asarray(scores, dtype=float)
+    ranks = competition_ranks(scores, tol)
+    return [(int(ranks[k]), ids[k], float(scores[k])) for k in np.argsort(-scores, kind="stable")]
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@ import io
 import os
 from pathlib import Path
 
+import numpy as np
+
 from ..io import atomic_write, refuse_overwrite
 from .scores import InputError
 
@@ -48,37 +50,41 @@ def image_formats() -> set[str]:
     return set(Figure().canvas.get_supported_filetypes())
 
 
-def render_graph(graph, title: str, suffix: str, uncertain=(), min_frequency: float = 0.8,
-                hasse: bool = False) -> bytes:
-    """The drawing of the graph as bytes in the format of ``suffix`` (nothing is written yet):
-    300 dpi for raster formats, node size and figure size fitted to the labels and layers."""
+def graph_figure(graph, title: str, uncertain=(), min_frequency: float = 0.8, hasse: bool = False):
+    """The figure of the graph (`plotting.draw_dag`, sized to its labels); ``uncertain`` edges dashed with
+    a key under the drawing; ``hasse``: without transitive edges, but uncertain ones are kept."""
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import networkx as nx
-
     from .. import plotting
 
-    full = graph.to_networkx()
-    g = full
-    if hasse:
-        g = nx.transitive_reduction(full)
-        g.add_weighted_edges_from((u, v, full[u][v]["weight"]) for u, v in g.edges)
-    layers = list(nx.topological_generations(g)) or [[]]
-    longest = max((len(s) for s in graph.specs), default=4)
-    fig, ax = plt.subplots(figsize=(max(4.5, 2.0 * max(len(layer) for layer in layers)), max(3.5, 1.8 * len(layers))))
-    rename = {s: f"{s}\n(w={w})" for s, w in zip(graph.specs, graph.weights)}
-    g = nx.relabel_nodes(g, rename)
-    plotting.draw_dag(g, ax=ax, title=title, node_size=max(1800, 170 * longest ** 1.5),
-                      highlight=[(rename[u], rename[v]) for u, v in uncertain if g.has_edge(rename[u], rename[v])])
-    if uncertain:
-        from matplotlib.lines import Line2D
+    shown = hasse_graph(graph, keep=uncertain) if hasse else graph
+    return plotting.draw_dag(shown, title=title, highlight=list(uncertain),
+                             highlight_label=f"edge in < {min_frequency:.0%} of bootstrap resamples").figure
 
-        ax.legend([Line2D([], [], color="crimson", ls="--")], [f"edge in < {min_frequency:.0%} of bootstrap resamples"],
-                  loc="upper center", bbox_to_anchor=(0.5, 0.0), fontsize=8, frameon=False)
+
+def hasse_graph(graph, keep=()):
+    """``graph`` without its transitive edges (plus the ``keep`` edges): the same specs, mean graph and
+    eq. 2 weights (a transitive reduction keeps every ancestor), fewer arrows to draw."""
+    import networkx as nx
+
+    from ..peglearn import PerformanceGraph
+
+    index = {s: k for k, s in enumerate(graph.specs)}
+    kept = np.zeros(graph.adjacency.shape, dtype=bool)
+    for u, v in {*nx.transitive_reduction(graph.to_networkx()).edges(), *map(tuple, keep)}:
+        kept[index[u], index[v]] = True
+    return PerformanceGraph(graph.specs, graph.eps, graph.mean_graph, np.where(kept, graph.adjacency, 0.0))
+
+
+def render_graph(graph, title: str, suffix: str, uncertain=(), min_frequency: float = 0.8,
+                 hasse: bool = False) -> bytes:
+    """`graph_figure` as bytes in the format of ``suffix`` (nothing is written yet), 300 dpi for raster formats."""
+    import matplotlib.pyplot as plt
+
+    fig = graph_figure(graph, title, uncertain, min_frequency, hasse)
     buf = io.BytesIO()
-    fig.savefig(buf, format=suffix, dpi=300, bbox_inches="tight")
+    fig.savefig(buf, format=suffix, dpi=300)
     plt.close(fig)
     return buf.getvalue()
 

@@ -11,7 +11,6 @@ import numpy as np
 
 ID_HEADERS = {"", "id", "demo", "name", "trial", "run", "demo id", "demo_id", "demonstration"}
 #: Warn when raw columns' spreads (std) differ by more than this factor.
-SPREAD_RATIO = 5.0
 #: Warn when more than this fraction of a column has |z / scale| > 2 (tanh beyond 0.96).
 SATURATED = 0.5
 
@@ -21,7 +20,8 @@ class InputError(Exception):
 
 class Scores(NamedTuple):
     """A score CSV as read: spec names, the (m, n) matrix, an id per row, the id column's header (or
-    None), the rows left out for a missing value (by id), and one-line notes on what was inferred."""
+    None), the rows left out for a missing value (by id), one-line notes on what was inferred, and
+    each row's cluster label (None without a cluster column)."""
 
     specs: list[str]
     values: np.ndarray
@@ -29,6 +29,7 @@ class Scores(NamedTuple):
     id_column: str | None
     dropped: list[str]
     notes: list[str]
+    clusters: list[str] | None = None
 
 
 def _delimiter(text: str, sep: str | None) -> str:
@@ -40,14 +41,16 @@ def _delimiter(text: str, sep: str | None) -> str:
 
 
 def read_scores(path: Path, id_column: bool | str = False, ignore=(), missing: str = "error",
-                sep: str | None = None) -> Scores:
+                sep: str | None = None, cluster: str | None = None) -> Scores:
     """Read a score CSV, validating every cell (see `Scores`).
 
     The delimiter is ``sep`` or the header's (, ; tab |). Ids: the column named ``id_column``, the
     first column when ``id_column`` is True, when its header is id-like (`ID_HEADERS`, or containing
     "id"), or when it holds text rather than numbers (a note says so); else "row 2", "row 3", ...
-    (the file's line numbers). ``ignore`` names columns to leave out. An empty cell is a missing value:
-    an error naming row and column, or with ``missing="drop"`` the row is left out (listed by id).
+    (the file's line numbers). ``ignore`` names columns to leave out; ``cluster`` names a column of
+    cluster labels (e.g. the rater), which is not a score either (it may be the id column). An empty
+    cell is a missing value: an error naming row and column, or with ``missing="drop"`` the row is
+    left out (listed by id).
     Every error names the option that fixes it.
     """
     try:
@@ -86,7 +89,10 @@ def read_scores(path: Path, id_column: bool | str = False, ignore=(), missing: s
     unknown = [c for c in ignore if c not in header]
     if unknown:
         raise InputError(f"--ignore {unknown[0]!r} is not a column of {path}; its columns are {header}")
-    keep = [k for k, h in enumerate(header) if k != id_index and h not in ignore]
+    if cluster is not None and cluster not in header:
+        raise InputError(f"--cluster {cluster!r} is not a column of {path}; its columns are {header}")
+    cluster_index = None if cluster is None else header.index(cluster)
+    keep = [k for k, h in enumerate(header) if k not in (id_index, cluster_index) and h not in ignore]
     specs = [header[k] for k in keep]
     if not specs:
         hint = "; it has one column: is the file separated by another character? name it with --sep" \
@@ -100,9 +106,13 @@ def read_scores(path: Path, id_column: bool | str = False, ignore=(), missing: s
         raise InputError(f"{path}: spec names must be unique, duplicated: {duplicated}")
     if not body:
         raise InputError(f"{path} has a header but no demonstration rows")
-    values, ids, dropped = [], [], []
+    values, ids, dropped, labels = [], [], [], []
     for r, row in body:
         rid = row[id_index].strip() if id_index is not None else f"row {r}"
+        label = row[cluster_index].strip() if cluster_index is not None else None
+        if label == "":
+            raise InputError(f"{path}: row {r}, column {cluster!r} (--cluster) is empty; give every row its "
+                             "cluster (e.g. its rater)")
         cells = [row[k].strip() for k in keep]
         empty = [specs[c] for c, cell in enumerate(cells) if cell == ""]
         if empty and missing == "drop":
@@ -123,12 +133,16 @@ def read_scores(path: Path, id_column: bool | str = False, ignore=(), missing: s
             out.append(v)
         values.append(out)
         ids.append(rid)
+        labels.append(label)
     if dropped:
         notes.append(f"left out {len(dropped)} row(s) with a missing value (--missing drop): {', '.join(dropped)}")
     if not values:
         raise InputError(f"{path}: every row has a missing value, nothing is left to learn from")
+    if cluster is not None and len(set(labels)) < 2:
+        raise InputError(f"--cluster {cluster!r} has one value ({labels[0]!r}) in the rows used: resampling it gives "
+                         "the same rows every time; name a column with several clusters, or leave --cluster out")
     return Scores(specs, np.array(values, dtype=float), ids, header[id_index] if id_index is not None else None,
-                  dropped, notes)
+                  dropped, notes, None if cluster is None else labels)
 
 
 def _is_number(text: str) -> bool:
@@ -171,17 +185,18 @@ def parse_scale(text: str | None, specs: list[str], Z: np.ndarray, method: str):
     return values[0] if len(values) == 1 else dict(zip(specs, values))
 
 
-def scale_warnings(specs: list[str], Z: np.ndarray, method: str, scale, scale_text: str | None = None) -> list[str]:
+def scale_warnings(specs: list[str], Z: np.ndarray, method: str, scale, scale_text: str | None = None,
+                   eps: float = 0.0) -> list[str]:
     """What the user should know about units and scales before trusting the graph (``scale_text``:
-    the --scale given, so that no warning recommends the option already in use)."""
+    the --scale given, so that no warning recommends the option already in use). Raw scores get the
+    package's one units check, `peglearn.scale_warning`."""
+    from ..peglearn import scale_warning
+
     warnings = []
-    if method == "none" and len(specs) > 1:
-        std = Z.std(axis=0)
-        if std.min() > 0 and std.max() / std.min() > SPREAD_RATIO:
-            wide, narrow = specs[int(std.argmax())], specs[int(std.argmin())]
-            warnings.append(f"raw columns' spreads differ {std.max() / std.min():.0f}x ({wide}: {std.max():.3g}, "
-                            f"{narrow}: {std.min():.3g}); differences in the wide one decide the edges. Put the "
-                            "scores on one scale first (--normalize tanh --scale std), see the README")
+    units = scale_warning(Z, eps, specs) if method == "none" and len(specs) > 1 else None
+    if units:
+        warnings.append(f"{units.split('. Put the scores')[0]}. Put the scores on one scale first "
+                        "(--normalize tanh --scale std), see the README")
     if method == "tanh":
         scales = np.array([scale[s] for s in specs] if isinstance(scale, dict) else [scale] * len(specs), float)
         saturated = (np.abs(Z / scales) > 2).mean(axis=0)
