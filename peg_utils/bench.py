@@ -1,5 +1,5 @@
-"""`make bench`: learn_graph against the literal Alg. 1 + Alg. 2 loop, its time/memory scaling, and
-the MiR env's steps/s (`peg_utils.experiments.mir.bench`).
+"""`make bench`: learn_graph against the literal Alg. 1 + Alg. 2 loop, its time/memory scaling, the
+MiR env's steps/s and its PPO and TD3 training speeds (`peg_utils.experiments.mir.bench`).
 
 Writes ``results/bench.json`` (atomically). Each scaling point runs in a fresh process so that its
 peak RSS (``ru_maxrss``) is its own; the score matrix itself (m x n float64) is part of that peak.
@@ -111,6 +111,11 @@ def main(argv: list[str] | None = None) -> dict:
     from .experiments.mir import bench as bench_mir
 
     report["mir_env_steps_per_s"] = round(bench_mir.main(["--steps", "200", "--repeats", "1"] if args.quick else []), 1)
+    print("MiR training, PPO and TD3 side by side (both cores busy) ...", flush=True)
+    training = bench_mir.training_speed(*((2_048, 300) if args.quick else (60_000, 10_000)),
+                                        env_steps_per_s=report["mir_env_steps_per_s"])
+    report["mir_training"] = [{k: round(v, 3) if isinstance(v, float) else v for k, v in r.items()} for r in training]
+    print(bench_mir.training_text(training), flush=True)
     if not args.quick:
         path = ROOT / "results" / "bench.json"
         atomic_write(path, lambda fh: fh.write((json.dumps(report, indent=1) + "\n").encode()))

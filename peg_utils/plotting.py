@@ -298,21 +298,28 @@ def reward_heatmap(values: np.ndarray, extent: Sequence[float], ax=None, title: 
 
 def bar_chart(groups: Sequence[str], series: dict[str, Sequence[float]], ax=None, errors=None,
               ylabel: str = "", title: str | None = None, colors: dict[str, str] | None = None,
-              hatched: Sequence[str] = (), legend_outside: bool = True):
+              hatched: Sequence[str] = (), legend_outside: bool = True, points: dict | None = None):
     """Grouped bars: one group per entry of ``groups``, one bar per series (optional error bars;
     ``colors`` maps a series to its colour, so a quantity keeps its colour across panels). Series named
     in ``hatched`` (e.g. the paper's values) are drawn as hatched outlines, so they do not read as ours;
-    ``legend_outside`` puts the legend right of the axes, off the data."""
+    ``legend_outside`` puts the legend right of the axes, off the data. ``points`` maps a series to
+    one list of values per group (e.g. per seed), drawn as dots on its bar, spread sideways."""
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 3.5))
     width = 0.8 / max(len(series), 1)
     x = np.arange(len(groups))
+    dots_label = "per seed"  # one legend entry for all the dots
     for k, (name, vals) in enumerate(series.items()):
         yerr = None if errors is None else errors.get(name)
         color = (colors or {}).get(name)
         style = {"facecolor": "none", "edgecolor": color or "0.3", "hatch": "///", "lw": 1.0} if name in hatched \
             else {"color": color}
-        ax.bar(x + (k - (len(series) - 1) / 2) * width, vals, width, label=name, yerr=yerr, capsize=3, **style)
+        centre = x + (k - (len(series) - 1) / 2) * width
+        ax.bar(centre, vals, width, label=name, yerr=yerr, capsize=3, **style)
+        for at, values in zip(centre, (points or {}).get(name, ())):
+            spread = np.linspace(-0.25, 0.25, len(values)) * width if len(values) > 1 else np.zeros(1)
+            ax.plot(at + spread, values, "o", ms=3.5, mfc="white", mec="k", mew=0.8, zorder=4, label=dots_label)
+            dots_label = None
     ax.set_xticks(x, groups)
     ax.set_ylabel(ylabel)
     if legend_outside:

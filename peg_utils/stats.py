@@ -76,3 +76,48 @@ def bonferroni_p(t: float, df: float, comparisons: int) -> float:
     if comparisons < 1:
         raise ValueError(f"comparisons must be >= 1, got {comparisons}")
     return min(1.0, comparisons * 2 * float(stats.t.sf(abs(t), df)))
+
+
+def seeds_for_half_width(a, b, half_width: float, most: int = 10_000) -> int:
+    """Seeds per arm for which the 95% Welch interval of mean(a) - mean(b) would have ``half_width``
+    (unclipped), if the arms spread as ``a`` and ``b`` do (sample variances, equal seeds per arm): the
+    smallest n with t(df) sqrt((s_a^2 + s_b^2) / n) <= half_width, df from Welch-Satterthwaite.
+    ``most`` + 1 means "more than ``most``"."""
+    a, b = _values(a), _values(b)
+    if not half_width > 0 or a.size < 2 or b.size < 2:
+        raise ValueError(f"need half_width > 0 and >= 2 values per arm, got {half_width}, {a.size}, {b.size}")
+    va, vb = a.var(ddof=1), b.var(ddof=1)
+    if va + vb == 0:
+        return 2
+    for n in range(2, most + 1):
+        df = (va + vb) ** 2 / ((va ** 2 + vb ** 2) / (n - 1))
+        if stats.t.ppf(0.5 + LEVEL / 2, df) * np.sqrt((va + vb) / n) <= half_width:
+            return n
+    return most + 1
+
+
+def probability_of_improvement(a, b) -> float:
+    """P(X > Y) + P(X = Y) / 2 for X a run of arm ``a`` and Y one of arm ``b`` (the Mann-Whitney
+    statistic over all pairs of runs): the chance that a run of ``a`` beats a run of ``b``."""
+    a, b = _values(a), _values(b)
+    return float((a[:, None] > b[None, :]).mean() + 0.5 * (a[:, None] == b[None, :]).mean())
+
+
+def interquartile_mean(values) -> float:
+    """Mean of the middle 50% of ``values`` (sorted; the outer quarters dropped, fractional ends
+    weighted), robust to one outlying run where the mean is not."""
+    x = np.sort(_values(values))
+    n = x.size
+    lo, hi = 0.25 * n, 0.75 * n  # the middle half of [0, n), one unit of width per value
+    weights = np.clip(np.minimum(np.arange(1, n + 1), hi) - np.maximum(np.arange(n), lo), 0.0, None)
+    return float(weights @ x / weights.sum())
+
+
+def stratified_bootstrap(statistic, arms, n_resamples: int = 2000, seed: int = 0) -> tuple[float, list[float]]:
+    """``statistic(*arms)`` and its 95% percentile interval when each arm's runs are resampled with
+    replacement on their own (the strata), as is done for few training runs per agent."""
+    arms = [_values(a) for a in arms]
+    rng = np.random.default_rng(seed)
+    draws = [statistic(*(a[rng.integers(0, a.size, a.size)] for a in arms)) for _ in range(int(n_resamples))]
+    lo, hi = np.percentile(draws, [50 * (1 - LEVEL), 50 * (1 + LEVEL)])
+    return float(statistic(*arms)), [float(lo), float(hi)]

@@ -13,6 +13,11 @@ def test_quick_bench_runs_every_step_and_agrees_with_the_literal_loop(capsys):
     assert all(s["speedup"] > 0 and s["ns_per_pair"] > 0 for s in report["speedup"])
     assert report["scaling"][0]["m"] == 1_000 and report["scaling"][0]["peak_rss_mb"] > report["scaling"][0]["Z_mb"]
     assert report["mir_env_steps_per_s"] > 0 and "speed-up" in out and "wrote" not in out
+    training = {r["algo"]: r for r in report["mir_training"]}
+    assert set(training) == {"PPO", "TD3"} and all(r["steps_per_s"] > 0 for r in training.values())
+    for r in training.values():  # the shares split the run's wall time
+        assert abs(r["env_share"] + r["policy_share"] + r["update_share"] - 1) < 1e-2 and r["update_share"] > 0
+    assert "PPO training:" in out and "network updates" in out
 
 
 def test_literal_loop_is_alg2_on_a_hand_example():

@@ -4,11 +4,12 @@ import matplotlib
 import pytest
 
 matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
 import networkx as nx  # noqa: E402
 import numpy as np  # noqa: E402
 
 from peg_utils.peglearn import learn_graph  # noqa: E402
-from peg_utils.plotting import draw_dag, layered_positions  # noqa: E402
+from peg_utils.plotting import bar_chart, draw_dag, layered_positions  # noqa: E402
 
 
 def test_layered_positions_put_roots_on_top():
@@ -211,3 +212,15 @@ def test_the_hasse_drawing_keeps_weights_and_weak_edges_but_drops_transitive_one
     h = hasse_graph(g, keep=[(top, third)])
     assert h.weights.tolist() == g.weights.tolist()
     assert h.edge_set() == {(a, b) for a, b in zip(g.specs, g.specs[1:])} | {(top, third)}
+
+
+def test_bar_chart_draws_one_dot_per_seed_on_its_bar():
+    fig, ax = plt.subplots()
+    bar_chart(["A", "B"], {"paper": [0.8, 0.9], "ours": [0.5, 0.6]}, ax=ax,
+              points={"ours": [[0.2, 0.5, 0.8], [0.6, 0.6]]})
+    dots = [line for line in ax.lines if line.get_marker() == "o"]
+    assert [len(d.get_xdata()) for d in dots] == [3, 2]
+    bars = {round(p.get_x() + p.get_width() / 2, 6) for p in ax.patches}
+    assert all(round(float(np.mean(d.get_xdata())), 6) in bars for d in dots)  # centred on a bar of "ours"
+    assert [t.get_text() for t in ax.get_legend().get_texts()].count("per seed") == 1
+    plt.close(fig)

@@ -350,7 +350,7 @@ def test_a_run_that_fails_late_leaves_every_committed_file_byte_identical(result
     assert (failed / "figures" / "09_x.png").exists() and (failed / "09_x.ipynb").exists()
     assert not list(results.glob("_staging-*"))
     executed = json.loads((failed / "09_x.ipynb").read_text())
-    assert f"runs kept in {results / '_runs' / '09_x'}" in json.dumps(executed)  # not in the staging folder
+    assert f"runs kept in {results / '09_x' / 'runs'}" in json.dumps(executed)  # not in the staging folder
 
 
 def test_a_successful_run_replaces_the_committed_results_together(results, tmp_path, monkeypatch):

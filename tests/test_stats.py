@@ -48,3 +48,28 @@ def test_bonferroni_adjusts_the_critical_value_and_the_p_value():
     assert stats.bonferroni_p(0.1, 20, 3) == 1.0  # capped
     with pytest.raises(ValueError, match="comparisons"):
         stats.t_critical(20, comparisons=0)
+
+
+def test_seeds_for_half_width_inverts_the_welch_interval():
+    from peg_utils.stats import seeds_for_half_width
+
+    a, b = [0.0, 0.86, 0.5, 0.3], [0.8, 0.7, 0.9, 0.6]
+    n = seeds_for_half_width(a, b, 0.10)
+    va, vb = np.var(a, ddof=1), np.var(b, ddof=1)
+    for k, inside in ((n, True), (n - 1, False)):  # n seeds per arm reach the half-width, n - 1 do not
+        df = (va + vb) ** 2 / ((va ** 2 + vb ** 2) / (k - 1))
+        assert bool(sps.t.ppf(0.975, df) * np.sqrt((va + vb) / k) <= 0.10) is inside
+    assert seeds_for_half_width([0.5, 0.5], [0.2, 0.2], 0.1) == 2
+    assert seeds_for_half_width(a, b, 1e-6, most=50) == 51
+
+
+def test_probability_of_improvement_and_interquartile_mean_match_direct_counts():
+    from peg_utils.stats import interquartile_mean, probability_of_improvement, stratified_bootstrap
+
+    assert probability_of_improvement([1.0, 0.0], [0.5]) == 0.5
+    assert probability_of_improvement([0.9, 0.8, 0.7], [0.1, 0.2]) == 1.0
+    assert probability_of_improvement([0.5, 0.5], [0.5]) == 0.5  # ties count half
+    assert interquartile_mean([0, 1, 2, 3, 100, 200, 300, 400]) == np.mean([2, 3, 100, 200])
+    assert interquartile_mean([0, 1, 2, 3, 4]) == pytest.approx((0.75 * 1 + 2 + 0.75 * 3) / 2.5)  # 1.25 values each end
+    point, (lo, hi) = stratified_bootstrap(probability_of_improvement, [[0.9, 0.8, 0.1], [0.2, 0.3]], seed=1)
+    assert point == pytest.approx(2 / 3) and 0 <= lo <= point <= hi <= 1

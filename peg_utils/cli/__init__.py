@@ -21,8 +21,8 @@ file renamed over the target), so a failed write keeps the previous file; existi
 unless ``--force``. ``--out -`` writes the JSON to standard output (the report then goes to standard
 error). The JSON records how it was made: package version, the input's sha256, the id column, every
 option and the warnings printed. Warnings (stderr) flag raw columns whose units decide the graph
-(`peglearn.scale_warning`) and tanh scales that saturate most of a column. README, "PeGLearn on your own scores", says how
-to choose eps and scales.
+(`peglearn.scale_warning`) and tanh scales that saturate most of a column. README, "PeGLearn on your own
+scores", says how to choose eps and scales.
 """
 
 from __future__ import annotations

@@ -54,17 +54,19 @@ def results_dir() -> Path:
     return base / variant if variant else base
 
 
-#: Where a notebook's finished runs are kept between invocations (`rl.runs.run_parallel`'s ``cache``);
-#: the harness points it beside the results a run is staged for, so a failed run's jobs are kept too.
+#: The results folder a run's records go to (`rl.runs.run_parallel`'s ``cache``): the harness points it at
+#: the committed results, not the run's staging folder, so a failed or interrupted run's records are kept.
 RUNS_VARIABLE = "PEG_RUNS_DIR"
 
 
 def runs_cache(notebook: str) -> Path:
-    """The folder of ``notebook``'s finished runs: ``$PEG_RUNS_DIR/<notebook>``, else
-    ``<results>/_runs/<notebook>`` (git-ignored). A job's file is named by its function, its argument
-    (budget sizes and settings included) and its code, so budgets and code versions never mix."""
+    """The folder of ``notebook``'s finished runs: ``<results>/<notebook>/runs`` (``<results>`` is
+    ``$PEG_RUNS_DIR`` when the harness runs the notebook). One small JSON record per run, named by its
+    function, its argument (budget sizes and settings included) and its code, so budgets and code versions
+    never mix; a run whose record is there is not run again. At the full budget they are committed with
+    the other results, so a fresh clone resumes from them too."""
     base = os.environ.get(RUNS_VARIABLE)
-    return (Path(base) if base else results_dir() / "_runs") / notebook
+    return (Path(base) if base else results_dir()) / notebook / "runs"
 
 
 def use_results_variant(name: str, reason: str) -> Path:
@@ -177,13 +179,15 @@ def stamp_commit() -> str:
     return commit
 
 
-def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = None, config=None) -> Path:
+def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = None, config=None,
+                  decisions: dict | None = None) -> Path:
     """Write ``<results>/<notebook>/metrics.json`` atomically (schema: docs/design.md, section 5).
 
     Each row needs key, label, paper (None if the paper gives no number), reproduced, unit;
     n, ci95 and bound ("upper" when the paper's number is an upper bound such as "< 30 s",
     "lower" for a lower bound) are optional. Keys must be unique. ``config`` (the experiment's
-    resolved configuration: budget sizes, eps, scales, hyperparameters) is recorded as "config".
+    resolved configuration: budget sizes, eps, scales, hyperparameters) is recorded as "config", and
+    ``decisions`` (the seeds used and every threshold a verdict or rule applied) as "decisions".
     A row's "kind" is "setup" (a design constant, equal to the paper's by construction) or
     "simulated" (computed on invented data); neither gets a verdict. The commit stamp is
     `stamp_commit`'s: a full-budget run into the committed results refuses uncommitted code.
@@ -196,9 +200,22 @@ def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = Non
     doc = {"notebook": notebook, "budget": budget(),
            "runtime_s": None if runtime_s is None else round(float(runtime_s), 1),
            "git_commit": commit,
-           "config": None if config is None else config_record(config), "rows": rows}
+           "config": None if config is None else config_record(config), "decisions": decisions, "rows": rows}
     data = json.dumps(doc, indent=1, default=_json_default, allow_nan=False).encode() + b"\n"
     return atomic_write(results_dir() / notebook / "metrics.json", lambda fh: fh.write(data))
+
+
+def rows_table(rows: list[dict]):
+    """Metrics rows as a notebook's closing table (pandas): label, the paper's number, ours with its
+    95% interval, the unit and the row's kind, one row per key."""
+    import pandas as pd
+
+    def ours(r):
+        ci = r.get("ci95")
+        return f"{r['reproduced']}" + (f" [{ci[0]}, {ci[1]}]" if ci else "")
+
+    return pd.DataFrame([{"key": r["key"], "quantity": r["label"], "paper": r["paper"], "ours": ours(r),
+                          "unit": r["unit"], "kind": r.get("kind", "result")} for r in rows]).set_index("key")
 
 
 def _json_default(x):
@@ -244,4 +261,4 @@ from .summary import README_END, README_START, build_summary, readme_text, summa
 __all__ = ["BUDGETS", "FIGURE_DPI", "ROOT", "MetricsError", "README_END", "README_START", "budget",
            "build_summary", "config_record", "git_commit", "main", "read_metrics", "results_dir",
            "run_notebooks", "save_figure", "seed_everything", "select_config", "stamp_commit", "summary_rows",
-           "readme_text", "runs_cache", "use_results_variant", "verdict", "write_metrics"]
+           "readme_text", "rows_table", "runs_cache", "use_results_variant", "verdict", "write_metrics"]

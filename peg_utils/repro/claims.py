@@ -56,13 +56,14 @@ CLAIMS = (
     Claim("Sec. 4.1-4.2", "Reward inference takes under 30 s",
           ("car2d_reward_inference_s_peglearn", "car2d_reward_inference_s_manual", "mir_reward_inference_s")),
     Claim("Sec. 4.3, user study", "H1/H2: participants' rankings are closer to PeGLearn's (PH) than to the "
-          "kinematic (KH) and random (RH) ones", ("survey_mean_PH", "survey_mean_KH", "survey_mean_RH"),
+          "K-means + SVM (KH) and random (RH) ones", ("survey_mean_PH", "survey_mean_KH", "survey_mean_RH"),
           untestable="the 146 participants' answers are not public, so our survey rows are simulated; their AMT "
                      "responses would make it testable with the same two-way ANOVA"),
     Claim("App. JIGSAWS", "The Knot-Tying performance graphs per expertise are the paper's figure",
           ("knot_E_edges_matched", "knot_I_edges_matched", "knot_N_edges_matched", "knot_all_edges_matched",
            "knot_edges_matched_total")),
-    Claim("App. JIGSAWS", "All three levels of surgeons perform best on Q and TM",
+    Claim("App. JIGSAWS", "All three levels of surgeons perform best on Q and TM (the text's reading; the paper's "
+          "own per-level graphs put TM at the sink)",
           ("jigsaws_levels_best_on_Q_and_TM",)),
 )
 

@@ -114,7 +114,7 @@ def _run_one(path: str, target: Path) -> tuple[Path, dict]:
     try:
         with _environment(PEG_RESULTS_DIR=str(stage), PEG_RESULTS_VARIANT=None, PEG_RUN_REPORT=str(report),
                           **{PROGRESS_VARIABLE: "final"},  # one line per loop in the saved notebook
-                          **{RUNS_VARIABLE: os.environ.get(RUNS_VARIABLE) or str(target / "_runs")}):
+                          **{RUNS_VARIABLE: os.environ.get(RUNS_VARIABLE) or str(target)}):
             pm.execute_notebook(path, str(executed), cwd=str(Path(path).parent), progress_bar=True,
                                 log_output=False, kernel_name="python3")
         info = json.loads(report.read_text()) if report.exists() else {}

@@ -16,9 +16,11 @@ variation.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import uuid
+import warnings
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
@@ -160,7 +162,7 @@ def _numbered(fn: Callable, pair):
 
 def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int | None = None,
                  scheduler: str | None = None, progress: bool = True, timeout: float | None = None,
-                 cache: Path | str | None = None) -> list:
+                 cache: Path | str | None = None, note: dict | None = None) -> list:
     """``[fn(item) for item in items]``, computed in parallel (module doc); results in input order.
 
     Parameters
@@ -175,9 +177,13 @@ def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int 
     progress : show the progress bar
     timeout : seconds a job may run locally, or the cluster may go without returning a result (default
         ``$PEG_JOB_TIMEOUT``, else `DEFAULT_TIMEOUT_S`); past it, `JobError` names the jobs
-    cache : folder of finished jobs. Each job's result is saved there (`job_key`: the function, its item
-        and the code it runs) as soon as it finishes, and a job whose result is there is not run again:
-        a run interrupted or killed loses only its jobs in flight, and the next call finishes the rest.
+    cache : folder of finished jobs. Each job's result is saved there as soon as it finishes, as a JSON
+        record ``<job_key>.json`` (`job_key`: the function, its item and the code it runs; the record
+        also names the function, the item, the code hash, when this call started and when the job
+        finished, plus ``note``), and a job whose record is there is not run again: a run interrupted
+        or killed loses only its jobs in flight, and the next call finishes the rest. ``fn`` must then
+        return JSON data (dicts, lists, strings, finite numbers, None).
+    note : extra fields of every record this call writes (e.g. the code commit); needs ``cache``
 
     Raises
     ------
@@ -195,28 +201,63 @@ def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int 
     if n_jobs is not None and (int(n_jobs) != n_jobs or n_jobs < 1):
         raise ValueError(f"n_jobs must be a positive integer, got {n_jobs}")
     limit = _timeout(timeout)
+    if note is not None and cache is None:
+        raise ValueError("note is written into the cache's records: pass cache too")
     if cache is not None:
-        return _run_cached(fn, items, Path(cache), desc, n_jobs, scheduler, progress, limit)
+        return _run_cached(fn, items, Path(cache), desc, n_jobs, scheduler, progress, limit, note or {})
     if scheduler:
         return _run_on_cluster(fn, items, scheduler, desc, progress, limit)
     workers = int(n_jobs or os.cpu_count() or 1)
     out = Parallel(n_jobs=workers, return_as="generator", timeout=limit if workers > 1 else None)(
         delayed(fn)(item) for item in items)
-    return list(bar(out, total=len(items), desc=desc, unit="runs", disable=not progress))
+    with _quiet_worker_restarts():
+        return list(bar(out, total=len(items), desc=desc, unit="runs", disable=not progress))
+
+
+def _record(fn: Callable, item, key: str, code: str, started: str, note: dict, result, index: int,
+            desc: str) -> str:
+    """The JSON text of one finished job's record (`run_parallel`'s ``cache``)."""
+    import datetime
+    import json
+
+    record = {"key": key, "function": f"{getattr(fn, '__module__', '')}.{getattr(fn, '__qualname__', repr(fn))}",
+              "item": repr(item), "code_hash": code, "call_started": started,
+              "finished": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"), **note,
+              "result": result}
+    try:
+        return json.dumps(record, indent=1, allow_nan=False) + "\n"
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{_name(desc, index, item)} returned {type(result).__name__}, which a cache record cannot "
+                        f"hold as JSON ({exc}); return plain data (dicts, lists, strings, finite numbers)") from None
+
+
+def load_record(path: Path) -> dict:
+    """One job's record in a `run_parallel` cache (its ``result`` is what the job returned)."""
+    import json
+
+    try:
+        record = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path} is not a readable run record ({exc}); remove it to run its job again") from None
+    if not isinstance(record, dict) or "result" not in record:
+        raise ValueError(f"{path} is not a run record (no 'result'); remove it to run its job again")
+    return record
 
 
 def _run_cached(fn: Callable, items: list, cache: Path, desc: str, n_jobs, scheduler, progress: bool,
-                limit: float) -> list:
+                limit: float, note: dict) -> list:
     """`run_parallel` with a folder of finished jobs (its ``cache`` parameter)."""
-    import joblib
+    import datetime
+
     from joblib import Parallel, delayed
 
     from ..io import atomic_write
     from ..progress import progress as bar
 
     code = code_hash(getattr(fn, "__module__", "") or "")
-    paths = [cache / f"{job_key(fn, item, code)}.pkl" for item in items]
-    results = [joblib.load(p) if p.exists() else None for p in paths]
+    keys = [job_key(fn, item, code) for item in items]
+    paths = [cache / f"{key}.json" for key in keys]
+    results = [load_record(p)["result"] if p.exists() else None for p in paths]
     todo = [(i, item) for i, (item, p) in enumerate(zip(items, paths)) if not p.exists()]
     if todo and len(todo) < len(items):
         print(f"{desc}: {len(items) - len(todo)} of {len(items)} runs already finished in {cache}; running the other "
@@ -224,6 +265,7 @@ def _run_cached(fn: Callable, items: list, cache: Path, desc: str, n_jobs, sched
     if not todo:
         return results
     cache.mkdir(parents=True, exist_ok=True)
+    started = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     if scheduler:  # the cluster's own progress bar; results as they finish, by position in todo
         finished = ((todo[k][0], result) for k, result in
                     _cluster_results(fn, [item for _, item in todo], scheduler, desc, progress, limit))
@@ -232,19 +274,38 @@ def _run_cached(fn: Callable, items: list, cache: Path, desc: str, n_jobs, sched
         jobs = Parallel(n_jobs=workers, return_as="generator_unordered", timeout=limit if workers > 1 else None)
         finished = bar(jobs(delayed(functools.partial(_numbered, fn))(pair) for pair in todo),
                        total=len(todo), desc=desc, unit="runs", disable=not progress)
-    for index, result in finished:
-        atomic_write(paths[index], lambda fh, r=result: joblib.dump(r, fh))  # saved as soon as it is back
-        results[index] = result
+    with _quiet_worker_restarts():
+        for index, result in finished:  # saved as soon as it is back
+            atomic_write(paths[index], _record(fn, items[index], keys[index], code, started, note, result, index, desc))
+            results[index] = result
     return results
+
+
+@contextlib.contextmanager
+def _quiet_worker_restarts():
+    """Silence loky's "A worker stopped while some jobs were given to the executor" warning: its
+    memory-leak guard retires a worker whose memory grew by more than a few hundred MB since its
+    first job (a run of torch and PyBullet does) after that job returns, and starts a fresh one; the
+    queued jobs stay queued for it (loky's ``_ExecutorManagerThread``), none is lost or run twice."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "A worker stopped while some jobs were given to the executor", UserWarning)
+        yield
+
+
+#: A seed "learned the task" when its policy succeeds in at least this fraction of the test episodes:
+#: with near-binary seeds, "k of n seeds learned it" says more than a mean with an interval of [0, 1].
+LEARNED_RATE = 0.9
 
 
 def seed_summary(rates: dict) -> pd.DataFrame:
     """Per group (e.g. agent): mean over its seeds, the 95% t-interval over seeds (clipped to [0, 1]),
-    the number of seeds and the per-seed values. ``rates`` maps a group to its per-seed rates."""
+    the number of seeds, how many of them learned the task (`LEARNED_RATE`) and the per-seed values.
+    ``rates`` maps a group to its per-seed rates."""
     rows = []
     for group, values in rates.items():
         mean, ci = rate_interval(values)
         rows.append({"group": group, "success": mean, "ci_lo": ci[0], "ci_hi": ci[1], "n_seeds": len(values),
+                     "seeds_learned": int(sum(float(v) >= LEARNED_RATE for v in values)),
                      "per_seed": [round(float(v), 3) for v in values]})
     return pd.DataFrame(rows).set_index("group")
 

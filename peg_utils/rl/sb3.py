@@ -142,7 +142,8 @@ class SuccessCurve(BaseCallback):
 
     At steps total/n, 2 total/n, ... (the last point is taken on the trained model, after the final
     update) the policy runs the same ``n_episodes`` seeded episodes (`evaluate_success`, deterministic),
-    so the points differ only by training. ``points`` is a list of (env steps, success rate).
+    so the points differ only by training. ``points`` is a list of (env steps, success rate); ``seconds``
+    is the wall time the evaluations took (so a run's training speed can leave them out).
     """
 
     def __init__(self, env_fn: Callable, total_timesteps: int, n_points: int = 10, n_episodes: int = 20,
@@ -153,10 +154,15 @@ class SuccessCurve(BaseCallback):
         self.env_fn, self.n_episodes, self.seed = env_fn, int(n_episodes), seed
         self.marks = [round(total_timesteps * k / n_points) for k in range(1, int(n_points))]
         self.points: list[tuple[int, float]] = []
+        self.seconds = 0.0
 
     def _evaluate(self) -> None:
+        import time
+
+        start = time.perf_counter()
         rate = evaluate_success(self.model, self.env_fn, self.n_episodes, seed=self.seed).rate
         self.points.append((int(self.num_timesteps), rate))
+        self.seconds += time.perf_counter() - start
 
     def _on_step(self) -> bool:
         while len(self.points) < len(self.marks) and self.num_timesteps >= self.marks[len(self.points)]:

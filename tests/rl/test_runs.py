@@ -1,5 +1,6 @@
 """peg_utils.rl.runs: local joblib runs and the same calls on a Dask cluster (a LocalCluster here)."""
 
+import numpy as np
 import pytest
 
 from peg_utils.rl.runs import SCHEDULER_VARIABLE, JobError, run_parallel, seed_summary
@@ -94,6 +95,7 @@ def test_seed_summary_gives_each_group_its_mean_and_interval_over_seeds():
     assert out.loc["a", "success"] == pytest.approx(0.8) and out.loc["a", "n_seeds"] == 3
     assert [out.loc["a", "ci_lo"], out.loc["a", "ci_hi"]] == pytest.approx(rate_interval([0.7, 0.8, 0.9])[1])
     assert out.loc["b", "ci_lo"] == out.loc["b", "ci_hi"] == 0.5 and out.loc["a", "per_seed"] == [0.7, 0.8, 0.9]
+    assert out.loc["a", "seeds_learned"] == 1 and out.loc["b", "seeds_learned"] == 0  # 0.9 counts, 0.8 does not
 
 
 def test_group_runs_orders_groups_and_sorts_each_by_seed():
@@ -137,7 +139,7 @@ def test_a_failed_run_saves_what_finished_and_the_next_call_runs_only_the_rest(t
     items = [(str(log), k, str(flag), 0.0) for k in range(6)]
     with pytest.raises(ValueError, match="interrupted at 3"):
         run_parallel(logged, items, n_jobs=1, progress=False, cache=cache)
-    assert ran(log) == [0, 1, 2, 3] and len(list(cache.glob("*.pkl"))) == 3
+    assert ran(log) == [0, 1, 2, 3] and len(list(cache.glob("*.json"))) == 3
     flag.unlink()
     assert run_parallel(logged, items, n_jobs=2, progress=False, cache=cache) == [k * k for k in range(6)]
     assert sorted(ran(log)[4:]) == [3, 4, 5]  # only the missing runs
@@ -146,6 +148,27 @@ def test_a_failed_run_saves_what_finished_and_the_next_call_runs_only_the_rest(t
     changed = [(str(log), k, str(flag), 0.001) for k in range(6)]  # another setting: another job
     run_parallel(logged, changed[:1], n_jobs=1, progress=False, cache=cache)
     assert len(ran(log)) == 8
+
+
+def test_a_cache_record_says_what_ran_and_refuses_what_json_cannot_hold(tmp_path, monkeypatch):
+    from peg_utils.rl.runs import load_record
+
+    monkeypatch.delenv(SCHEDULER_VARIABLE, raising=False)
+    log, cache = tmp_path / "log", tmp_path / "cache"
+    items = [(str(log), k, str(tmp_path / "no-flag"), 0.0) for k in range(2)]
+    with pytest.raises(ValueError, match="needs cache|pass cache"):
+        run_parallel(logged, items, n_jobs=1, progress=False, note={"commit": "abc"})
+    run_parallel(logged, items, n_jobs=1, progress=False, cache=cache, note={"commit": "abc1234"})
+    records = sorted((load_record(p) for p in cache.glob("*.json")), key=lambda r: r["result"])
+    assert [r["result"] for r in records] == [0, 1] and {r["commit"] for r in records} == {"abc1234"}
+    assert records[1]["item"] == repr(items[1]) and records[0]["function"].endswith("logged")
+    assert records[0]["call_started"] <= records[0]["finished"] and len(records[0]["code_hash"]) == 64
+    with pytest.raises(TypeError, match="cannot hold as JSON"):
+        run_parallel(np.ones, [3], n_jobs=1, progress=False, cache=cache)
+    broken = next(cache.glob("*.json"))
+    broken.write_text("{not json")
+    with pytest.raises(ValueError, match="not a readable run record"):
+        run_parallel(logged, items, n_jobs=1, progress=False, cache=cache)
 
 
 def test_a_killed_run_loses_only_its_jobs_in_flight(tmp_path, monkeypatch):
@@ -167,11 +190,11 @@ def test_a_killed_run_loses_only_its_jobs_in_flight(tmp_path, monkeypatch):
     env = {k: v for k, v in os.environ.items() if k != SCHEDULER_VARIABLE}
     proc = subprocess.Popen([sys.executable, "-c", child], env={**env, "PYTHONPATH": str(here.parents[1])})
     deadline = time.time() + 60
-    while len(list(cache.glob("*.pkl"))) < 3 and time.time() < deadline:
+    while len(list(cache.glob("*.json"))) < 3 and time.time() < deadline:
         time.sleep(0.05)
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
-    finished = len(list(cache.glob("*.pkl")))
+    finished = len(list(cache.glob("*.json")))
     assert 3 <= finished < 8 and not list(cache.glob(".*tmp"))
     assert run_parallel(logged, items, n_jobs=1, progress=False, cache=cache) == [k * k for k in range(8)]
     assert len(ran(log)) <= 8 + 1  # at most the one job that was in flight ran twice

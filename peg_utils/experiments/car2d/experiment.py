@@ -109,7 +109,7 @@ class Config:
 
 
 CONFIGS = {"fast": Config(max_epochs=15, timesteps=4_096, episodes=20, seeds=2, curve_points=3, curve_episodes=3),
-           "full": Config(max_epochs=200, timesteps=600_000, episodes=100, seeds=3)}
+           "full": Config(max_epochs=200, timesteps=600_000, episodes=100, seeds=5)}
 
 
 def config(budget: str | None = None) -> Config:

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from peg_utils.plotting import METHOD_COLORS, reward_heatmap
-from peg_utils.rl.runs import group_runs
+from peg_utils.rl.runs import LEARNED_RATE, group_runs
 
 from . import env as car2d
 from . import experiment as ce
@@ -146,8 +146,9 @@ def policy_text(summary: pd.DataFrame, target: float = 0.8) -> str:
     lines = []
     for dag, row in summary.iterrows():
         verdict = "meets" if row.ci_lo >= target else "is below" if row.ci_hi < target else "is inconclusive for"
-        lines.append(f"- **{LABELS[dag]}**: mean success {row.success:.2f}, 95% interval over {row.n_seeds} seeds "
-                     f"[{row.ci_lo:.2f}, {row.ci_hi:.2f}] (per seed {row.per_seed}): {verdict} our target of "
+        lines.append(f"- **{LABELS[dag]}**: {row.seeds_learned} of {row.n_seeds} seeds learned the task (success >= "
+                     f"{LEARNED_RATE} on the test episodes); mean success {row.success:.2f}, 95% interval over the "
+                     f"seeds [{row.ci_lo:.2f}, {row.ci_hi:.2f}] (per seed {row.per_seed}): {verdict} our target of "
                      f"{target:.2f}.")
     return "\n".join(lines)
 
@@ -163,7 +164,8 @@ def closing_table(cmp: dict, matches_user: bool, seconds: dict, summary: pd.Data
             ("reward maps: rank correlation PeGLearn vs user", "not given", f"{rank_corr:.2f}")]
     for dag, row in summary.iterrows():
         rows.append((f"PPO success on the {LABELS[dag]} reward (beyond the paper)", "not trained",
-                     f"{row.success:.2f} [{row.ci_lo:.2f}, {row.ci_hi:.2f}], {row.n_seeds} seeds"))
+                     f"{row.seeds_learned} of {row.n_seeds} seeds learned it; mean {row.success:.2f} "
+                     f"[{row.ci_lo:.2f}, {row.ci_hi:.2f}]"))
     return pd.DataFrame(rows, columns=["quantity", "paper", "ours"]).set_index("quantity")
 
 

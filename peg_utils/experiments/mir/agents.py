@@ -5,20 +5,28 @@ spread over seeds includes the reward model's), takes the learned reward's range
 states for the terminal-state rule, trains the agent with a `SuccessCurve` on ``Config.curve_episodes``
 fixed layouts (seeds ``CURVE_SEED + k``) and evaluates the final policy on the ``Config.episodes`` test
 layouts (seeds ``TEST_SEED + k``, the same for every run). Runs are independent jobs for
-`peg_utils.rl.runs.run_parallel`: every local core, or a Dask cluster named by ``PEG_DASK_SCHEDULER``.
+`peg_utils.rl.runs.run_parallel` (`report.run_agents`): every local core, or a Dask cluster named by
+``PEG_DASK_SCHEDULER``. This module is only the job, so that its code hash (which names a saved run)
+changes only with the code a run executes, not with how runs are summarised.
+
+Every test episode's outcome is kept (`evaluate_episodes`: goal, collision or time-out, its length and the
+robot's final distance to the goal; on the PeGLearn reward also the learned reward it was paid, under
+the training env's terminal-state rule), so the notebook can say where failing policies end. A run
+is saved as a small JSON record (`run_record`, `AgentRun.from_record`): the files under
+``results/03_mir_navigation/runs/`` are the runs themselves, and a call with the same Config and code
+skips the runs whose file is there (`report.run_agents`' ``cache``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 
 from peg_utils.rewards import RewardModel
-from peg_utils.rl.runs import curve_arrays, group_runs, success_over_seeds
-from peg_utils.rl.sb3 import SuccessRate
+from peg_utils.rl.sb3 import SuccessRate, success_interval
 
 from . import experiment as me
 
@@ -26,11 +34,16 @@ AGENTS = (("PPO", "expert"), ("PPO", "peglearn"), ("TD3", "expert"), ("TD3", "pe
 AGENT_KEYS = tuple(f"{algo}_{kind}" for algo, kind in AGENTS)
 #: Learning-curve layouts: seeds CURVE_SEED .. + curve_episodes - 1 (test layouts start at TEST_SEED).
 CURVE_SEED = 60_000
+OUTCOMES = ("goal", "collision", "time-out")
 
 
 @dataclass(frozen=True)
 class AgentRun:
-    """What one run produced (module doc); ``reward`` and ``reward_seconds`` only on the PeGLearn reward."""
+    """What one run produced (module doc); ``reward`` and ``reward_seconds`` only on the PeGLearn reward.
+
+    ``episodes`` holds one list per test episode field (`evaluate_episodes`); ``reward`` (the fitted
+    model) is kept in memory only, not in the saved record.
+    """
 
     algo: str
     reward_kind: str
@@ -38,14 +51,73 @@ class AgentRun:
     steps: int
     success: SuccessRate
     curve: list[tuple[int, float]]
-    train_seconds: float
+    train_seconds: float             # the training alone (the learning curve's evaluations left out)
     reward: RewardModel | None = None
     reward_seconds: float | None = None
     reward_range: tuple[float, float] | None = None
+    episodes: dict | None = None
 
     @property
     def agent(self) -> str:
         return f"{self.algo}_{self.reward_kind}"
+
+    def record(self) -> dict:
+        """The run as plain JSON data (everything but the reward model)."""
+        data = dataclasses.asdict(dataclasses.replace(self, reward=None))
+        data.pop("reward")
+        return data
+
+    @classmethod
+    def from_record(cls, data: dict) -> AgentRun:
+        """The run of a `record` (its reward model is not saved: ``reward`` is None)."""
+        data = dict(data)
+        success = data.pop("success")
+        success = SuccessRate(**dict(success, ci95=tuple(success["ci95"])))
+        curve = [tuple(point) for point in data.pop("curve")]
+        reward_range = data.pop("reward_range")
+        return cls(success=success, curve=curve, reward_range=None if reward_range is None else tuple(reward_range),
+                   **data)
+
+
+def evaluate_episodes(policy, n_episodes: int, seed: int = me.TEST_SEED, reward_fn=None, reward_range=None,
+                  gamma: float = me.GAMMA) -> dict:
+    """Run the test layouts ``seed`` .. ``seed + n_episodes - 1`` (deterministic actions) and keep each
+    episode's ``outcome`` (`OUTCOMES`), ``steps``, ``final_distance`` (m, robot to goal) and, with a
+    learned ``reward_fn``, the reward it paid under `peg_utils.rl.sb3.LearnedRewardVecEnv`'s rule at
+    ``gamma``: ``return`` (discounted from the start) and ``mean_step`` (mean clipped per-step reward)."""
+    env = me.MirNavEnv()
+    out = {"outcome": [], "steps": [], "final_distance": []}
+    if reward_fn is not None:
+        out.update({"return": [], "mean_step": []})
+        lo, hi = reward_range
+    try:
+        for k in range(int(n_episodes)):
+            obs, info = env.reset(seed=seed + k)
+            states, terminated, truncated = [], False, False
+            while not (terminated or truncated):
+                obs, _, terminated, truncated, info = env.step(policy.predict(obs, deterministic=True)[0])
+                states.append(obs)
+            outcome = "goal" if info["is_success"] else "collision" if terminated else "time-out"
+            out["outcome"].append(outcome)
+            out["steps"].append(len(states))
+            out["final_distance"].append(round(float(obs[0]), 4))
+            if reward_fn is not None:
+                paid = np.clip(np.asarray(reward_fn(np.asarray(states, dtype=np.float32)), dtype=float), lo, hi)
+                if terminated:  # absorbing: the goal pays hi / (1 - gamma), a collision lo / (1 - gamma)
+                    paid[-1] = (hi if outcome == "goal" else lo) / (1.0 - gamma)
+                out["return"].append(round(float(paid @ gamma ** np.arange(len(paid))), 4))
+                out["mean_step"].append(round(float(paid[:-1].mean() if terminated and len(paid) > 1
+                                                    else paid.mean()), 4))
+    finally:
+        env.close()
+    return out
+
+
+def episodes_success(episodes: dict) -> SuccessRate:
+    """The success rate (Wilson 95% interval) of `evaluate_episodes`' outcomes, time-outs counted."""
+    outcomes = episodes["outcome"]
+    rate = success_interval(outcomes.count("goal"), len(outcomes))
+    return dataclasses.replace(rate, truncated=outcomes.count("time-out"))
 
 
 def fit_reward(seed: int, cfg: me.Config):
@@ -79,41 +151,21 @@ def run_agent(job: tuple[str, str, int, me.Config]) -> AgentRun:
     start = time.perf_counter()
     policy = me.train_agent(algo, res.reward if res else None, reward_range, steps, seed=seed, progress=False,
                             callback=curve, gamma=cfg.gamma, n_envs=cfg.ppo_envs if algo == "PPO" else cfg.td3_envs,
-                            td3=cfg.td3)
-    seconds = time.perf_counter() - start
-    return AgentRun(algo, kind, seed, steps, me.evaluate(policy, n_episodes=cfg.episodes), curve.points, seconds,
-                    res.reward if res else None, res.seconds if res else None, reward_range)
+                            td3=cfg.td3, ppo=cfg.ppo)
+    seconds = time.perf_counter() - start - curve.seconds
+    episodes = evaluate_episodes(policy, cfg.episodes, reward_fn=res.reward if res else None, reward_range=reward_range,
+                             gamma=cfg.gamma)
+    return AgentRun(algo, kind, seed, steps, episodes_success(episodes), curve.points, seconds,
+                    res.reward if res else None, res.seconds if res else None, reward_range, episodes)
+
+
+def run_record(job: tuple[str, str, int, me.Config]) -> dict:
+    """`run_agent` as a JSON record (the job of a resumable run)."""
+    return run_agent(job).record()
 
 
 def plan(cfg: me.Config, agents=AGENTS) -> list[tuple]:
-    """Every (algo, reward kind, seed, cfg) job, longest first (TD3 steps cost ~4x PPO's), so the
-    workers finish together."""
+    """Every (algo, reward kind, seed, cfg) job, longest first (a TD3 step costs ~6x a PPO step at the
+    pilots' settings), so the workers finish together."""
     jobs = [(algo, kind, seed, cfg) for algo, kind in agents for seed in range(cfg.seeds)]
-    return sorted(jobs, key=lambda j: -(4 * cfg.td3_steps if j[0] == "TD3" else cfg.ppo_steps))
-
-
-def run_agents(cfg: me.Config, agents=AGENTS, n_jobs: int | None = None) -> list[AgentRun]:
-    """`run_agent` over `plan` in parallel; results in the plan's order."""
-    from peg_utils.rl.runs import run_parallel
-
-    return run_parallel(run_agent, plan(cfg, agents), desc="MiR runs", n_jobs=n_jobs)
-
-
-def runs_table(runs: list[AgentRun]) -> pd.DataFrame:
-    """One row per run: agent, seed, steps, successes on the test layouts, time-outs, times."""
-    return pd.DataFrame([{"agent": r.agent, "algo": r.algo, "reward": r.reward_kind, "seed": r.seed, "steps": r.steps,
-                          "success": r.success.rate, "successes": r.success.successes, "episodes": r.success.n,
-                          "time_outs": r.success.truncated, "train_s": round(r.train_seconds, 1),
-                          "steps_per_s": round(r.steps / r.train_seconds),
-                          "reward_inference_s": None if r.reward_seconds is None else round(r.reward_seconds, 1)}
-                         for r in runs]).sort_values(["algo", "reward", "seed"]).reset_index(drop=True)
-
-
-def success_summary(runs: list[AgentRun]) -> pd.DataFrame:
-    """Per agent (in `AGENTS` order): mean success over seeds and its 95% t-interval over seeds."""
-    return success_over_seeds(group_runs(runs, lambda r: r.agent, AGENT_KEYS))
-
-
-def curves(runs: list[AgentRun]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Per agent: the checkpoints' env steps (P,) and the success rates (seeds, P)."""
-    return curve_arrays(group_runs(runs, lambda r: r.agent, AGENT_KEYS))
+    return sorted(jobs, key=lambda j: -(6 * cfg.td3_steps if j[0] == "TD3" else cfg.ppo_steps))

@@ -1,9 +1,15 @@
-"""Throughput of `MirNavEnv` (our speed target: >= 10,000 env steps/s on one core).
+"""Throughput of `MirNavEnv` (our speed target: >= 10,000 env steps/s on one core), and of training on it.
 
 One process, one env, one thread (PyBullet ``DIRECT`` runs in the calling thread): seeded uniform
 random actions for ``steps`` steps, resetting whenever an episode terminates or is truncated. The
 machine may be shared, so each repeat reports both wall-clock and process-CPU rates and the best
 repeat is kept. Run with ``python -m peg_utils.experiments.mir.bench [--steps N] [--repeats K]``.
+
+`training_speed` trains notebook 03's PPO and TD3 (the full budget's settings, expert reward, one torch
+thread) in two processes at once, so both cores are busy as in a real run, and splits each run's time
+into collecting rollouts (the env's steps, at the env's own measured speed, and the rest: policy
+forward passes and buffers) and updating the networks (our targets: >= 4,000 env steps/s per PPO job
+and >= 1,000 per TD3 job).
 """
 
 from __future__ import annotations
@@ -37,6 +43,70 @@ def measure(steps: int = 20_000, seed: int = 0) -> dict:
         env.close()
     return {"steps": int(steps), "episodes": episodes, "wall_s": wall, "cpu_s": cpu,
             "steps_per_s": steps / wall, "cpu_steps_per_s": steps / cpu}
+
+
+#: Per-job training speed targets (env steps/s, both cores busy).
+TRAINING_TARGETS = {"PPO": 4_000, "TD3": 1_000}
+
+
+def _train_timed(job: tuple[str, int]) -> dict:
+    """Train ``algo`` for ``steps`` env steps on the expert reward; wall time split into collecting
+    rollouts and updating (sb3 calls the rollout hooks around every collection)."""
+    import torch
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from . import experiment as me
+
+    algo, steps = job
+    torch.set_num_threads(1)
+
+    class Timer(BaseCallback):
+        def __init__(self):
+            super().__init__()
+            self.collect = 0.0
+            self.mark = None
+
+        def _on_rollout_start(self):
+            self.mark = time.perf_counter()
+
+        def _on_rollout_end(self):
+            self.collect += time.perf_counter() - self.mark
+
+        def _on_step(self):
+            return True
+
+    cfg, timer = me.config("full"), Timer()
+    start = time.perf_counter()
+    me.train_agent(algo, None, None, steps, seed=0, progress=False, callback=timer, gamma=cfg.gamma,
+                   n_envs=cfg.ppo_envs if algo == "PPO" else cfg.td3_envs, td3=cfg.td3, ppo=cfg.ppo)
+    wall = time.perf_counter() - start
+    return {"algo": algo, "steps": steps, "wall_s": wall, "collect_s": timer.collect,
+            "steps_per_s": steps / wall}
+
+
+def training_speed(ppo_steps: int = 60_000, td3_steps: int = 10_000, env_steps_per_s: float | None = None) -> list:
+    """`_train_timed` for PPO and TD3 side by side (two processes); each with its share of time in the
+    env (at ``env_steps_per_s``, measured alone if not given), the rest of collection, and updates."""
+    from joblib import Parallel, delayed
+
+    env_rate = env_steps_per_s or measure(10_000)["steps_per_s"]
+    rows = Parallel(n_jobs=2)(delayed(_train_timed)(job) for job in (("PPO", ppo_steps), ("TD3", td3_steps)))
+    for row in rows:
+        env = min(row["steps"] / env_rate, row["collect_s"])
+        row.update(env_share=env / row["wall_s"], policy_share=(row["collect_s"] - env) / row["wall_s"],
+                   update_share=1 - row["collect_s"] / row["wall_s"], target=TRAINING_TARGETS[row["algo"]],
+                   env_ratio=row["steps_per_s"] / env_rate)
+    return rows
+
+
+def training_text(rows: list) -> str:
+    """One line per algorithm: speed against its target and where the time goes."""
+    return "\n".join(
+        f"{r['algo']} training: {r['steps_per_s']:,.0f} env steps/s per job with both cores busy, "
+        f"{r['env_ratio']:.2f} of the env's own speed (target >= {r['target']:,}: "
+        f"{'met' if r['steps_per_s'] >= r['target'] else 'NOT met'}); time in env steps {r['env_share']:.0%}, "
+        f"policy forward passes and buffers {r['policy_share']:.0%}, network updates {r['update_share']:.0%}"
+        for r in rows)
 
 
 def main(argv=None) -> float:

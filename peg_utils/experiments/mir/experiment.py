@@ -26,10 +26,11 @@ and 0.7 rad/s for phi_w (the action scales: a demo that never exceeds the comman
 Rewards: LfD-STL as reconstructed in `rewards` (docs/design.md, section 6) with the eq. 2 weights of the learned
 DAG, an MLP of 2 x 512 on the 20-D state scaled by the env's observation bounds.
 
-Agents: PPO (sb3 defaults, 4 envs) and TD3 standing in for D4PG (sb3 has no D4PG) with the paper's
-table where TD3 has the knob: actor/critic 256-256, lr 5e-4, batch 256, gamma 0.99, Gaussian
-exploration noise 0.3, n-step 5 returns (sb3's ``n_steps``); 5 envs play D4PG's 5 actors and one
-gradient step per vec-env step (5 transitions) its single learner. On the PeGLearn reward the env's
+Agents: PPO (sb3 defaults but `PPO_KWARGS`, `PPO_ENVS` envs) and TD3 standing in for D4PG (sb3 has no
+D4PG) with the paper's table where TD3 has the knob: actor/critic 256-256, lr 5e-4, batch 256, gamma
+0.99, Gaussian exploration noise 0.3, n-step 5 returns (sb3's ``n_steps``); `TD3_ENVS` envs play D4PG's
+parallel actors and one gradient step per vec-env step its single learner. The envs per agent and
+PPO's minibatch come from the pilots (`pilots`). On the PeGLearn reward the env's
 reward is replaced by the learned reward of the state reached, under the terminal-state rule of
 `peg_utils.rl.sb3.LearnedRewardVecEnv` at gamma; the expert agents see the env's reward. The runs
 (agent x seed) are in `agents`.
@@ -57,7 +58,12 @@ EPS = 0.1
 #: Hidden widths of the reward MLP: two hidden layers of 512 nodes (paper, "Industrial Mobile Robot Navigation").
 REWARD_HIDDEN = (512, 512)
 GAMMA = 0.99
-PPO_ENVS, TD3_ENVS = 4, 5
+#: Envs per agent and PPO's settings beyond sb3's defaults (gamma is the Config's own field): the
+#: pilots' choice (`pilots`, results/03_mir_navigation/pilots.csv): PPO with 16 envs x 512 steps per
+#: rollout (8192, as sb3's default 4 x 2048) and minibatches of 512; TD3 with 10 envs, so one gradient
+#: step per 10 transitions.
+PPO_ENVS, TD3_ENVS = 16, 10
+PPO_KWARGS: dict = {"batch_size": 512, "n_steps": 512}
 TD3_KWARGS = {"learning_rate": 5e-4, "batch_size": 256, "n_steps": 5, "policy_kwargs": {"net_arch": [256, 256]}}
 ACTION_NOISE = 0.3
 
@@ -80,16 +86,17 @@ class Config:
     gamma: float = GAMMA             # PPO's, TD3's and the learned-reward env's terminal rule
     ppo_envs: int = PPO_ENVS
     td3_envs: int = TD3_ENVS
+    ppo: dict = field(default_factory=lambda: dict(PPO_KWARGS))  # e.g. batch_size, n_steps, n_epochs
     td3: dict = field(default_factory=lambda: dict(TD3_KWARGS, action_noise=ACTION_NOISE))
 
 
 #: ``paper``: the paper's 3e6 PPO steps; its D4PG ran "under similar training conditions", so 3e6 too.
 CONFIGS = {"fast": Config(ppo_steps=2_048, td3_steps=500, max_epochs=2, episodes=10, bench_steps=3_000, seeds=2,
                           curve_points=2, curve_episodes=2),
-           "full": Config(ppo_steps=600_000, td3_steps=250_000, max_epochs=15, episodes=100, bench_steps=20_000,
-                          seeds=3),
+           "full": Config(ppo_steps=800_000, td3_steps=150_000, max_epochs=15, episodes=100, bench_steps=20_000,
+                          seeds=5),
            "paper": Config(ppo_steps=3_000_000, td3_steps=3_000_000, max_epochs=15, episodes=100, bench_steps=20_000,
-                           seeds=3)}
+                           seeds=5)}
 
 
 def config(budget: str | None = None) -> Config:
@@ -181,15 +188,19 @@ def make_venv(algo: str, reward_fn=None, reward_range=None, seed: int = 0, n_env
 
 
 def train_agent(algo: str, reward_fn, reward_range, timesteps: int, seed: int = 0, progress: bool = True,
-                callback=None, gamma: float = GAMMA, n_envs: int | None = None, td3: dict | None = None):
-    """Train PPO (sb3 defaults but ``gamma``) or TD3 (``td3``: `TD3_KWARGS` with ``action_noise``, the
-    Gaussian exploration noise's sigma) on the expert (``reward_fn=None``) or a learned reward."""
+                callback=None, gamma: float = GAMMA, n_envs: int | None = None, td3: dict | None = None,
+                ppo: dict | None = None):
+    """Train PPO (sb3 defaults but ``gamma`` and ``ppo``, default `PPO_KWARGS`) or TD3 (``td3``: `TD3_KWARGS`
+    with ``action_noise``, the Gaussian exploration noise's sigma) on the expert (``reward_fn=None``) or a
+    learned reward."""
     from peg_utils.rl.sb3 import train
 
     if algo not in ("PPO", "TD3"):
         raise ValueError(f"algo must be 'PPO' or 'TD3', got {algo!r}")
     venv = make_venv(algo, reward_fn, reward_range, seed, n_envs=n_envs, gamma=gamma)
     kwargs = {"gamma": gamma}
+    if algo == "PPO":
+        kwargs.update(PPO_KWARGS if ppo is None else ppo)
     if algo == "TD3":
         from stable_baselines3.common.noise import NormalActionNoise
 
@@ -198,13 +209,6 @@ def train_agent(algo: str, reward_fn, reward_range, timesteps: int, seed: int = 
         kwargs.update(settings, buffer_size=min(1_000_000, int(timesteps)),
                       action_noise=NormalActionNoise(np.zeros(2), sigma * np.ones(2)))
     return train(algo, venv, timesteps, seed=seed, desc=algo, progress=progress, callback=callback, **kwargs)
-
-
-def evaluate(policy, n_episodes: int = 100, seed: int = TEST_SEED):
-    """Success rate (goal reached) over seeded test layouts, deterministic actions, Wilson 95% CI."""
-    from peg_utils.rl.sb3 import evaluate_success
-
-    return evaluate_success(policy, MirNavEnv, n_episodes=n_episodes, seed=seed)
 
 
 def map_layout(seed: int = TEST_SEED) -> dict:

@@ -15,6 +15,7 @@ from peg_utils.stats import welch_difference
 #: The paper's success rates and its demonstrations' (`peg_utils.paper`, Sec. 4.2).
 PAPER = paper.value(paper.MIR_SUCCESS)
 PAPER_DEMO_SUCCESS = paper.MIR_DEMO_SUCCESS.value
+REWARD_SECONDS = paper.MIR_REWARD_SECONDS.value
 LABELS = {"PPO_expert": "PPO, expert reward", "PPO_peglearn": "PPO, PeGLearn reward",
           "TD3_expert": "TD3 (for D4PG), expert reward", "TD3_peglearn": "TD3 (for D4PG), PeGLearn reward"}
 #: The reward's colour (the package's method colours), one line style per algorithm.
@@ -113,3 +114,166 @@ def improvement_over_demos(summary: pd.DataFrame, demo_success: float) -> pd.Dat
                      "ci_lo": round(float(row.ci_lo) - demo_success, 3),
                      "ci_hi": round(float(row.ci_hi) - demo_success, 3)})
     return pd.DataFrame(rows).set_index("key")
+
+
+#: The half-width (fraction) a PeGLearn-minus-expert interval must reach to decide its claim: the
+#: verdict rule's "informative" bound (`peg_utils.repro.summary`), our target.
+DECISIVE_HALF_WIDTH = 0.10
+
+
+def outcomes(runs_table: pd.DataFrame) -> pd.DataFrame:
+    """Per agent: the test episodes' outcomes summed over seeds (goal, collision, time-out) and per seed."""
+    counts = runs_table.groupby("agent", sort=False)[["goal", "collision", "time_out"]].sum()
+    per_seed = runs_table.groupby("agent", sort=False).apply(
+        lambda g: " ".join(f"{a}/{b}/{c}" for a, b, c in zip(g.goal, g.collision, g.time_out)), include_groups=False)
+    return counts.assign(per_seed_goal_collision_timeout=per_seed)
+
+
+def loitering(episodes: pd.DataFrame) -> pd.DataFrame:
+    """Does the PeGLearn reward pay waiting? Per PeGLearn agent and outcome: the episodes, their mean
+    discounted learned return and mean per-step reward, and the final distance to the goal (m).
+
+    If time-out episodes earn at least what goal episodes earn under the same reward, the reward pays
+    the policy to loiter (the reward's fault); if they earn less, a better-paying path exists that the
+    agent did not find (the optimiser's fault)."""
+    paid = episodes.dropna(subset=["return"])
+    return (paid.groupby(["agent", "outcome"]).agg(episodes=("return", "size"), mean_return=("return", "mean"),
+                                                   mean_step_reward=("mean_step", "mean"),
+                                                   final_distance=("final_distance", "mean"))
+            .round(3))
+
+
+def loitering_text(table: pd.DataFrame, gamma: float) -> str:
+    """One generated sentence per PeGLearn agent: which of the two readings of `loitering` the data support."""
+    lines = []
+    for agent in table.index.get_level_values(0).unique():
+        rows = table.loc[agent]
+        if "time-out" not in rows.index:
+            lines.append(f"- **{LABELS[agent]}**: no test episode timed out.")
+            continue
+        wait = rows.loc["time-out"]
+        if "goal" not in rows.index:
+            lines.append(f"- **{LABELS[agent]}**: {int(wait.episodes)} time-outs, no goal reached, so there is no goal "
+                         f"path to compare; the time-outs earned {wait.mean_return:.1f} (mean per step "
+                         f"{wait.mean_step_reward:.3f}, ending {wait.final_distance:.2f} m from the goal).")
+            continue
+        goal = rows.loc["goal"]
+        pays = wait.mean_return >= goal.mean_return
+        lines.append(f"- **{LABELS[agent]}**: {int(wait.episodes)} time-outs earned {wait.mean_return:.1f} on average "
+                     f"(discounted at gamma = {gamma}; {wait.mean_step_reward:.3f} per step, ending "
+                     f"{wait.final_distance:.2f} m from the goal) against {goal.mean_return:.1f} for its "
+                     f"{int(goal.episodes)} goal episodes: "
+                     + ("waiting pays at least as much as the goal, so the reward itself invites loitering."
+                        if pays else "reaching the goal pays more, so the reward does not favour waiting; "
+                        "the agent failed to find the better path (exploration or optimisation)."))
+    return "\n".join(lines)
+
+
+def decisive_seeds(summary: pd.DataFrame, runs_table: pd.DataFrame, half_width: float = DECISIVE_HALF_WIDTH,
+                   workers: int = 2) -> pd.DataFrame:
+    """Per algorithm: seeds per arm that would bring the PeGLearn-minus-expert Welch interval to
+    ``half_width`` if the seeds spread as they do here (`stats.seeds_for_half_width`), and what they
+    cost: CPU-hours (mean training seconds per run of each arm here) and hours on ``workers`` cores."""
+    from peg_utils.stats import seeds_for_half_width
+
+    rows = []
+    for algo in ("PPO", "TD3"):
+        a, b = summary.loc[f"{algo}_peglearn", "per_seed"], summary.loc[f"{algo}_expert", "per_seed"]
+        n = seeds_for_half_width(a, b, half_width)
+        seconds = runs_table[runs_table.algo == algo].groupby("reward").train_s.mean().sum()  # one run of each arm
+        rows.append({"algo": algo, "seeds_now": int(len(a)), "seeds_needed": int(n),
+                     "cpu_hours": round(n * seconds / 3600, 1),
+                     "hours_on_cores": round(n * seconds / 3600 / workers, 1)})
+    return pd.DataFrame(rows).set_index("algo")
+
+
+def improvement_probability(summary: pd.DataFrame, seed: int = 0) -> pd.DataFrame:
+    """Per algorithm, beside the t-interval verdicts, what few-run deep-RL comparisons report: the
+    probability that a PeGLearn run beats an expert run, and each arm's interquartile mean over seeds,
+    each with a 95% stratified-bootstrap interval (seeds resampled within each arm)."""
+    from peg_utils.stats import interquartile_mean, probability_of_improvement, stratified_bootstrap
+
+    rows = []
+    for algo in ("PPO", "TD3"):
+        a, b = summary.loc[f"{algo}_peglearn", "per_seed"], summary.loc[f"{algo}_expert", "per_seed"]
+        p, p_ci = stratified_bootstrap(probability_of_improvement, [a, b], seed=seed)
+        iqm_a, a_ci = stratified_bootstrap(interquartile_mean, [a], seed=seed)
+        iqm_b, b_ci = stratified_bootstrap(interquartile_mean, [b], seed=seed)
+        rows.append({"algo": algo, "P(PeGLearn > expert)": round(p, 3), "P_ci": [round(v, 3) for v in p_ci],
+                     "IQM PeGLearn": round(iqm_a, 3), "IQM_PeGLearn_ci": [round(v, 3) for v in a_ci],
+                     "IQM expert": round(iqm_b, 3), "IQM_expert_ci": [round(v, 3) for v in b_ci]})
+    return pd.DataFrame(rows).set_index("algo")
+
+
+def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.DataFrame, runs_table: pd.DataFrame,
+                 cfg, demo_success, collisions_rated_safe: int, n_collisions: int,
+                 env_steps_per_s: float) -> list[dict]:
+    """Notebook 03's rows of metrics.json, the paper's numbers from `peg_utils.paper`."""
+    def success_row(key, agent, steps):
+        s = summary.loc[agent]
+        return {"key": key, "label": f"{LABELS[agent]} ({steps:,} steps): success, mean over {int(s.n_seeds)} seeds "
+                                     "(95% t-interval over seeds)",
+                "paper": PAPER[agent], "reproduced": round(float(s.success), 3), "unit": "fraction", "n": cfg.episodes,
+                "ci95": [round(float(s.ci_lo), 3), round(float(s.ci_hi), 3)], "n_seeds": int(s.n_seeds),
+                "ci_over": "seeds", "n_test_layouts": cfg.episodes, "per_seed": s.per_seed}
+
+    speed = runs_table.groupby("algo").steps_per_s.mean()
+    rows = [{"key": "mir_demo_success", "label": "demonstrations: success rate (by construction)",
+             "paper": PAPER_DEMO_SUCCESS, "reproduced": demo_success.rate, "unit": "fraction", "n": demo_success.n,
+             "kind": "setup"},
+            success_row("mir_ppo_success_expert", "PPO_expert", cfg.ppo_steps),
+            success_row("mir_ppo_success_peglearn", "PPO_peglearn", cfg.ppo_steps),
+            success_row("mir_offpolicy_success_expert", "TD3_expert", cfg.td3_steps),
+            success_row("mir_offpolicy_success_peglearn", "TD3_peglearn", cfg.td3_steps)]
+    for algo, key in (("PPO", "ppo"), ("TD3", "offpolicy")):
+        row = comp.loc[algo]
+        rows.append({"key": f"mir_{key}_difference_peglearn_expert",
+                     "label": f"{algo}: PeGLearn minus expert success (paper {PAPER[algo + '_peglearn']:.2f} - "
+                              f"{PAPER[algo + '_expert']:.2f}; Welch 95% interval over seeds)",
+                     "paper": row.paper_diff, "reproduced": row.ours_diff, "unit": "fraction",
+                     "ci95": [row.ci_lo, row.ci_hi], "n_seeds": int(summary.loc[f"{algo}_peglearn", "n_seeds"]),
+                     "ci_over": "seeds"})
+    for row in improvement.itertuples():
+        rows.append({"key": f"mir_improvement_over_demos_{row.Index}",
+                     "label": f"{row.algo} PeGLearn success minus the demonstrations' {PAPER_DEMO_SUCCESS:.2f} "
+                              "(95% t-interval over seeds)",
+                     "paper": row.paper, "reproduced": row.ours, "unit": "fraction", "ci95": [row.ci_lo, row.ci_hi],
+                     "n_seeds": int(summary.loc[f"{row.algo}_peglearn", "n_seeds"]), "ci_over": "seeds"})
+    seconds = runs_table.reward_inference_s.dropna().max()
+    rows += [{"key": "mir_collisions_rated_safe",
+              "label": f"collision demonstrations with phi_s >= 0 (of {n_collisions}; phi_s is defined on the env's "
+                       "collision test, so 0 by construction)",
+              "paper": 0, "reproduced": collisions_rated_safe, "unit": "demos", "kind": "setup"},
+             {"key": "mir_env_steps_per_s", "label": "MirNavEnv env steps/s, one core, random actions", "paper": None,
+              "reproduced": round(env_steps_per_s), "unit": "steps/s"},
+             {"key": "mir_ppo_train_steps_per_s", "label": "PPO training env steps/s per run, both cores busy "
+              "(learning-curve evaluations left out; mean over runs)", "paper": None,
+              "reproduced": round(float(speed["PPO"])), "unit": "steps/s"},
+             {"key": "mir_offpolicy_train_steps_per_s", "label": "TD3 training env steps/s per run, both cores busy "
+              "(learning-curve evaluations left out; mean over runs)", "paper": None,
+              "reproduced": round(float(speed["TD3"])), "unit": "steps/s"},
+             {"key": "mir_reward_inference_s",
+              "label": f"PeGLearn reward inference (scores + MLP), CPU, max over "
+                       f"{len(runs_table.reward_inference_s.dropna())} "
+                       f"fits (paper: < {REWARD_SECONDS:g} s)",
+              "paper": REWARD_SECONDS, "reproduced": round(float(seconds), 1), "unit": "s", "bound": "upper"}]
+    return rows
+
+
+def decisive_text(decisive: pd.DataFrame, comp: pd.DataFrame) -> str:
+    """Per algorithm, generated: whether the PeGLearn-minus-expert interval is narrow enough to decide
+    (`DECISIVE_HALF_WIDTH`), and if not, the seeds and hours that would make it so."""
+    lines = []
+    for algo, row in decisive.iterrows():
+        c = comp.loc[algo]
+        half = (c.ci_hi - c.ci_lo) / 2
+        if half <= DECISIVE_HALF_WIDTH:
+            lines.append(f"- **{algo}**: the interval [{c.ci_lo:+.2f}, {c.ci_hi:+.2f}] is within "
+                         f"+-{DECISIVE_HALF_WIDTH} "
+                         f"of its centre with {int(row.seeds_now)} seeds per arm: decided.")
+        else:
+            lines.append(f"- **{algo}**: half-width {half:.2f} with {int(row.seeds_now)} seeds per arm; at the spread "
+                         f"seen here about {int(row.seeds_needed)} seeds per arm would bring it to "
+                         f"+-{DECISIVE_HALF_WIDTH}, about "
+                         f"{row.cpu_hours:g} CPU-hours at this budget ({row.hours_on_cores:g} h on 2 cores).")
+    return "\n".join(lines)

@@ -10,6 +10,7 @@ from scipy import stats
 from peg_utils.experiments.mir import agents as ma
 from peg_utils.experiments.mir import experiment as me
 from peg_utils.experiments.mir import report as mr
+from peg_utils.experiments.mir import runs as mruns
 from peg_utils.rl.sb3 import success_interval
 
 
@@ -17,7 +18,7 @@ def test_plan_has_every_agent_and_seed_longest_first():
     cfg = me.config("full")
     jobs = ma.plan(cfg)
     assert len(jobs) == 4 * cfg.seeds and {(a, k) for a, k, _, _ in jobs} == set(ma.AGENTS)
-    assert [j[0] for j in jobs[: 2 * cfg.seeds]] == ["TD3"] * (2 * cfg.seeds)  # 250k TD3 steps cost more than 600k PPO
+    assert [j[0] for j in jobs[: 2 * cfg.seeds]] == ["TD3"] * (2 * cfg.seeds)  # 150k TD3 steps cost more than 800k PPO
     assert all(j[3] is cfg for j in jobs)
 
 
@@ -28,10 +29,10 @@ def fake_run(algo, kind, seed, rate, curve):
 def test_summary_and_curves_group_runs_by_agent():
     runs = [fake_run("PPO", "expert", s, r, [(50, r / 2), (100, r)]) for s, r in enumerate([0.6, 0.8])]
     runs += [fake_run("TD3", "peglearn", 0, 0.9, [(50, 0.5), (100, 0.9)])]
-    summary = ma.success_summary(runs)
+    summary = mruns.success_summary(runs)
     assert list(summary.index) == ["PPO_expert", "TD3_peglearn"]
     assert summary.loc["PPO_expert", "success"] == pytest.approx(0.7) and summary.loc["PPO_expert", "n_seeds"] == 2
-    steps, rates = ma.curves(runs)["PPO_expert"]
+    steps, rates = mruns.curves(runs)["PPO_expert"]
     assert steps.tolist() == [50, 100] and rates.tolist() == [[0.3, 0.6], [0.4, 0.8]]
     with pytest.raises(ValueError, match="unknown agent"):
         ma.run_agent(("SAC", "expert", 0, me.config("fast")))

@@ -16,6 +16,7 @@ BASE = me.Config(ppo_steps=2_048, td3_steps=500, max_epochs=2, episodes=10, benc
 CHANGED = {"ppo_steps": 4_096, "td3_steps": 1_000, "max_epochs": 3, "episodes": 20, "seeds": 3, "curve_points": 3,
            "curve_episodes": 3, "eps": 0.3, "scales": {**me.SCALES, "phi_g": 0.4}, "reward_hidden": (64, 64),
            "gamma": 0.95, "ppo_envs": 2, "td3_envs": 2, "td3": {**BASE.td3, "action_noise": 0.1},
+           "ppo": {"batch_size": 128},
            "bench_steps": 6_000}
 
 
@@ -48,9 +49,10 @@ class Recorder:
         monkeypatch.setattr(me, "peglearn_reward", record("reward", lambda demos, Z, graph, **kw: (
             self.calls.append(("graph", repr(graph.edges()), repr(graph.eps))) or Result())))
         monkeypatch.setattr(me, "make_venv", record("make_venv"))
-        monkeypatch.setattr(me, "evaluate", record("evaluate"))
+        monkeypatch.setattr(ma, "evaluate_episodes", record("evaluate", lambda *a, **k: {"outcome": ["goal"]}))
         monkeypatch.setattr(sb3, "train", record("train"))
-        monkeypatch.setattr(sb3, "SuccessCurve", record("curve", lambda *a, **k: type("C", (), {"points": []})()))
+        monkeypatch.setattr(sb3, "SuccessCurve",
+                            record("curve", lambda *a, **k: type("C", (), {"points": [], "seconds": 0.0})()))
 
     def run(self, cfg) -> list:
         self.calls.clear()

@@ -1,0 +1,81 @@
+"""Notebook 03's runs as a whole: running the plan (resumable), and the tables over runs and seeds.
+
+`run_agents` runs `agents.plan` through `peg_utils.rl.runs.run_parallel`; with a ``cache`` folder
+(`peg_utils.repro.runs_cache`) each finished run is saved as its JSON record at once and a run whose
+record is there is skipped, so a budget longer than one sitting completes over several calls.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from peg_utils.rl.runs import curve_arrays, group_runs, run_parallel, success_over_seeds
+
+from . import experiment as me
+from .agents import AGENT_KEYS, AGENTS, OUTCOMES, AgentRun, plan, run_agent, run_record
+
+
+def run_agents(cfg: me.Config, agents=AGENTS, n_jobs: int | None = None, cache=None,
+               note: dict | None = None) -> list[AgentRun]:
+    """`agents.run_agent` over `agents.plan` in parallel; results in the plan's order. With a ``cache``
+    folder each finished run is saved there as its JSON record at once (with ``note``, e.g. the code
+    commit) and a run whose record is there is not run again."""
+    if cache is None:
+        return run_parallel(run_agent, plan(cfg, agents), desc="MiR runs", n_jobs=n_jobs)
+    records = run_parallel(run_record, plan(cfg, agents), desc="MiR runs", n_jobs=n_jobs, cache=cache, note=note)
+    return [AgentRun.from_record(r) for r in records]
+
+
+def runs_table(runs: list[AgentRun]) -> pd.DataFrame:
+    """One row per run: agent, seed, steps, test outcomes (goal, collision, time-out), times."""
+    rows = []
+    for r in runs:
+        outcomes = r.episodes["outcome"]
+        rows.append({"agent": r.agent, "algo": r.algo, "reward": r.reward_kind, "seed": r.seed, "steps": r.steps,
+                     "success": r.success.rate, "episodes": r.success.n,
+                     **{name.replace("-", "_"): outcomes.count(name) for name in OUTCOMES},
+                     "train_s": round(r.train_seconds, 1), "steps_per_s": round(r.steps / r.train_seconds),
+                     "reward_inference_s": None if r.reward_seconds is None else round(r.reward_seconds, 1)})
+    return pd.DataFrame(rows).sort_values(["algo", "reward", "seed"]).reset_index(drop=True)
+
+
+def success_summary(runs: list[AgentRun]) -> pd.DataFrame:
+    """Per agent (in `agents.AGENTS` order): mean success over seeds and its 95% t-interval over seeds."""
+    return success_over_seeds(group_runs(runs, lambda r: r.agent, AGENT_KEYS))
+
+
+def curves(runs: list[AgentRun]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per agent: the checkpoints' env steps (P,) and the success rates (seeds, P)."""
+    return curve_arrays(group_runs(runs, lambda r: r.agent, AGENT_KEYS))
+
+
+def curves_table(runs: list[AgentRun]) -> pd.DataFrame:
+    """The learning curves, one row per (agent, seed, checkpoint): env steps and success there."""
+    return pd.DataFrame([{"agent": r.agent, "seed": r.seed, "step": step, "success": rate}
+                         for r in runs for step, rate in r.curve])
+
+
+def episodes_table(runs: list[AgentRun]) -> pd.DataFrame:
+    """Every test episode of every run: agent, seed, episode, outcome, steps, final distance (m) and,
+    on the PeGLearn reward, the learned reward it was paid (`agents.evaluate_episodes`)."""
+    frames = [pd.DataFrame(r.episodes).assign(agent=r.agent, seed=r.seed, episode=np.arange(len(r.episodes["outcome"])))
+              for r in runs]
+    table = pd.concat(frames, ignore_index=True)
+    first = ["agent", "seed", "episode"]
+    return table[first + [c for c in table.columns if c not in first]]
+
+
+def records_provenance(cache, cfg: me.Config, agents=AGENTS) -> dict:
+    """What the run records in ``cache`` say about the runs of ``cfg``'s plan: how many are there, how
+    many invocations and which commits wrote them, and how many other records (other budgets or code)."""
+    from pathlib import Path
+
+    from peg_utils.rl.runs import code_hash, job_key, load_record
+
+    code = code_hash(run_record.__module__)
+    keys = {job_key(run_record, item, code) for item in plan(cfg, agents)}
+    records = [load_record(p) for p in sorted(Path(cache).glob("*.json"))]
+    mine = [r for r in records if r["key"] in keys]
+    return {"runs": len(mine), "invocations": len({r["call_started"] for r in mine}),
+            "commits": sorted({str(r.get("commit")) for r in mine}), "other": len(records) - len(mine)}
