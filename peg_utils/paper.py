@@ -68,7 +68,27 @@ SURVEY_ANOVA = _v({"agent": {"df": 2, "F": 34.558, "p": "< .001", "partial_eta2"
 SURVEY_MEANS = _v({"PH": 0.475, "KH": 0.724, "RH": 0.660}, "marginal mean Hamming score per agent",
                   "Sec. 4.3, Analysis")
 SURVEY_SE = _v(0.022, "standard error of each marginal mean", "Sec. 4.3, Analysis")
+SURVEY_PAIRWISE = _v("PH vs RH p < .001, PH vs KH p < .001 (KH higher than PH)",
+                     "Bonferroni-adjusted pairwise comparisons of the agents", "Sec. 4.3, Analysis")
+SURVEY_DEMOGRAPHICS = _v("73 male, 72 female, 1 other; age 22-79, mean 40.67; 22.4 years of driving on average",
+                         "the kept participants", "Sec. 4.3, User Study")
 
+
+# ---- App. JIGSAWS -------------------------------------------------------------------------------
+
+#: Transcribed from the TikZ source of the figure "DAGs for the Knot-Tying task" (fig:jigsaws in the
+#: paper's LaTeX source), in its draw order; its node ids 1..6 are TR, SNH, TM, FO, P, Q, and an edge
+#: u -> v means u was performed better than v. The Experts panel draws (4) -- (3) twice: one edge.
+JIGSAWS_KNOT_EDGES = _v({
+    "E": [("TR", "TM"), ("SNH", "TM"), ("SNH", "TR"), ("FO", "TM"), ("FO", "SNH"), ("FO", "TR"), ("FO", "P"),
+          ("P", "TM"), ("P", "SNH"), ("P", "TR"), ("Q", "TR"), ("Q", "SNH"), ("Q", "TM"), ("Q", "FO"), ("Q", "P")],
+    "I": [("TR", "P"), ("TR", "FO"), ("TR", "TM"), ("TR", "SNH"), ("SNH", "TM"), ("FO", "P"), ("FO", "TM"),
+          ("FO", "SNH"), ("P", "TM"), ("P", "SNH"), ("Q", "TR"), ("Q", "SNH"), ("Q", "TM"), ("Q", "FO"), ("Q", "P")],
+    "N": [("TR", "TM"), ("SNH", "TM"), ("SNH", "P"), ("SNH", "TR"), ("FO", "TM"), ("FO", "SNH"), ("FO", "TR"),
+          ("FO", "P"), ("P", "TM"), ("Q", "TR"), ("Q", "SNH"), ("Q", "TM"), ("Q", "FO"), ("Q", "P")],
+    "all": [("TR", "TM"), ("TR", "SNH"), ("SNH", "TM"), ("FO", "TM"), ("FO", "SNH"), ("FO", "TR"), ("FO", "P"),
+            ("P", "TM"), ("P", "SNH"), ("Q", "TR"), ("Q", "SNH"), ("Q", "TM"), ("Q", "FO"), ("Q", "P")],
+}, "the Knot-Tying performance graph of each expertise level and of all surgeons", "App. JIGSAWS, Fig. DAGs")
 
 def value(entry: PaperValue | dict):
     """The bare value(s) of an entry (a dict of entries gives a dict of values)."""

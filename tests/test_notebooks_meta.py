@@ -87,3 +87,61 @@ def test_committed_outputs_hold_no_run_dependent_strings(path):
 def test_the_run_dependent_check_can_fail():
     assert RUN_DEPENDENT.search("Generator(PCG64) at 0x7F6D877312A0")
     assert RUN_DEPENDENT.search("wrote /tmp/results/_staging-abc123/figures/x.png")
+
+
+def _paper_numbers() -> set[float]:
+    """The paper module's distinctive numbers: at least 0.01 and not multiples of 0.05 (0.81, 34.558, 0.022;
+    2, 30 or 0.5 are too common in plotting code to tell)."""
+    from peg_utils import paper
+
+    found = set()
+
+    def walk(v):
+        if isinstance(v, bool):
+            return
+        if isinstance(v, float) and abs(v) >= 0.01 and abs(v * 20 - round(v * 20)) > 1e-9:
+            found.add(v)
+        elif isinstance(v, dict):
+            for x in v.values():
+                walk(x)
+        elif isinstance(v, (list, tuple)):
+            for x in v:
+                walk(x)
+        elif isinstance(v, paper.PaperValue):
+            walk(v.value)
+
+    for name in dir(paper):
+        walk(getattr(paper, name))
+    return found
+
+
+def typed_paper_numbers(path) -> list[str]:
+    """Lines of a notebook's code cells that type one of the paper's numbers as a literal."""
+    import io
+    import tokenize
+
+    numbers, hits = _paper_numbers(), []
+    for cell in json.loads(path.read_text())["cells"]:
+        if cell["cell_type"] != "code":
+            continue
+        source = "".join(cell["source"])
+        code = "\n".join("" if line.lstrip().startswith(("%", "!")) else line for line in source.splitlines())
+        for tok in tokenize.generate_tokens(io.StringIO(code).readline):
+            if tok.type == tokenize.NUMBER and float(tok.string.replace("_", "")) in numbers:
+                hits.append(f"{path.name}: {tok.line.strip()}")
+    return hits
+
+
+#: Notebooks whose cells still type paper numbers, to be moved into peg_utils.paper at their next edit
+#: (the test fails once one no longer does, so the list cannot go stale).
+PENDING = {"01_gridworld.ipynb"}
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_no_paper_number_is_typed_in_a_notebook_cell(path):
+    """The paper's numbers live in peg_utils.paper; a cell that types one would not follow a correction."""
+    hits = typed_paper_numbers(path)
+    if path.name in PENDING:
+        assert hits, f"{path.name} types no paper number any more: remove it from PENDING"
+    else:
+        assert not hits, "paper numbers typed in cells (take them from peg_utils.paper):\n" + "\n".join(hits)

@@ -486,3 +486,22 @@ def test_a_key_in_two_notebooks_is_refused(results):
     repro.write_metrics("02_y", [row])
     with pytest.raises(repro.MetricsError, match="'same' is also in"):
         repro.build_summary()
+
+
+def test_metrics_say_what_else_the_machine_was_doing(results, tmp_path, monkeypatch):
+    import os
+    import subprocess
+    import sys
+
+    monkeypatch.setattr(repro, "RUNNING", tmp_path / "running")
+    (tmp_path / "running").mkdir()
+    (tmp_path / "running" / f"02_car2d.{os.getpid()}").touch()  # a live run
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    (tmp_path / "running" / f"01_gridworld.{int(dead.stdout)}").touch()  # a run whose process has ended
+    own = tmp_path / "running" / f"09_x.{os.getppid()}"
+    own.touch()
+    monkeypatch.setenv(repro.MARKER_VARIABLE, str(own))
+    path = repro.write_metrics("09_x", [{"key": "k", "label": "K", "paper": None, "reproduced": 1, "unit": ""}])
+    conditions = json.loads(path.read_text())["run_conditions"]
+    assert conditions["other_notebooks_running"] == ["02_car2d"]  # not the ended one, not its own
+    assert conditions["cores"] == os.cpu_count() and len(conditions["load_average_1_5_15_min"]) == 3

@@ -179,6 +179,37 @@ def stamp_commit() -> str:
     return commit
 
 
+#: The harness's registry of running notebooks (one marker file ``<notebook>.<pid>`` each) and the
+#: variable naming the current run's own marker.
+RUNNING = ROOT / "results" / "_running"
+MARKER_VARIABLE = "PEG_RUN_MARKER"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def run_conditions() -> dict:
+    """What else the machine was doing when a notebook's metrics were written: host, cores, the load
+    average (1, 5, 15 min) and the other notebooks the harness was running at that moment."""
+    import platform
+
+    own = os.environ.get(MARKER_VARIABLE)
+    others = []
+    for marker in sorted(RUNNING.glob("*.*")) if RUNNING.is_dir() else []:
+        name, _, pid = marker.name.rpartition(".")
+        if str(marker) != own and pid.isdigit() and _alive(int(pid)):
+            others.append(name)
+    return {"host": platform.node(), "cores": os.cpu_count(),
+            "load_average_1_5_15_min": [round(x, 2) for x in os.getloadavg()], "other_notebooks_running": others}
+
+
 def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = None, config=None,
                   decisions: dict | None = None) -> Path:
     """Write ``<results>/<notebook>/metrics.json`` atomically (schema: docs/design.md, section 5).
@@ -187,7 +218,8 @@ def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = Non
     n, ci95 and bound ("upper" when the paper's number is an upper bound such as "< 30 s",
     "lower" for a lower bound) are optional. Keys must be unique. ``config`` (the experiment's
     resolved configuration: budget sizes, eps, scales, hyperparameters) is recorded as "config", and
-    ``decisions`` (the seeds used and every threshold a verdict or rule applied) as "decisions".
+    ``decisions`` (the seeds used and every threshold a verdict or rule applied) as "decisions";
+    "run_conditions" says what else the machine was doing (`run_conditions`), so a timing can be read.
     A row's "kind" is "setup" (a design constant, equal to the paper's by construction) or
     "simulated" (computed on invented data); neither gets a verdict. The commit stamp is
     `stamp_commit`'s: a full-budget run into the committed results refuses uncommitted code.
@@ -200,7 +232,8 @@ def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = Non
     doc = {"notebook": notebook, "budget": budget(),
            "runtime_s": None if runtime_s is None else round(float(runtime_s), 1),
            "git_commit": commit,
-           "config": None if config is None else config_record(config), "decisions": decisions, "rows": rows}
+           "config": None if config is None else config_record(config), "decisions": decisions,
+           "run_conditions": run_conditions(), "rows": rows}
     data = json.dumps(doc, indent=1, default=_json_default, allow_nan=False).encode() + b"\n"
     return atomic_write(results_dir() / notebook / "metrics.json", lambda fh: fh.write(data))
 
@@ -261,4 +294,5 @@ from .summary import README_END, README_START, build_summary, readme_text, summa
 __all__ = ["BUDGETS", "FIGURE_DPI", "ROOT", "MetricsError", "README_END", "README_START", "budget",
            "build_summary", "config_record", "git_commit", "main", "read_metrics", "results_dir",
            "run_notebooks", "save_figure", "seed_everything", "select_config", "stamp_commit", "summary_rows",
-           "readme_text", "rows_table", "runs_cache", "use_results_variant", "verdict", "write_metrics"]
+           "readme_text", "rows_table", "run_conditions", "runs_cache", "use_results_variant", "verdict",
+           "write_metrics"]

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ..io import commit_moves, tree_moves
 from ..progress import PROGRESS_VARIABLE
-from . import ROOT, RUNS_VARIABLE, budget, results_dir, stamp_commit
+from . import MARKER_VARIABLE, ROOT, RUNNING, RUNS_VARIABLE, budget, results_dir, stamp_commit
 from .provenance import write_environment
 
 #: Where a failed or interrupted run's partial outputs go, under the results root.
@@ -111,8 +111,12 @@ def _run_one(path: str, target: Path) -> tuple[Path, dict]:
     stage = Path(tempfile.mkdtemp(dir=target, prefix="_staging-"))
     executed, report = stage / ".executed.ipynb", stage / ".report.json"
     beside = None
+    RUNNING.mkdir(parents=True, exist_ok=True)
+    marker = RUNNING / f"{Path(path).stem}.{os.getpid()}"  # other runs' metrics name this one while it runs
+    marker.touch()
     try:
         with _environment(PEG_RESULTS_DIR=str(stage), PEG_RESULTS_VARIANT=None, PEG_RUN_REPORT=str(report),
+                          **{MARKER_VARIABLE: str(marker)},
                           **{PROGRESS_VARIABLE: "final"},  # one line per loop in the saved notebook
                           **{RUNS_VARIABLE: os.environ.get(RUNS_VARIABLE) or str(target)}):
             pm.execute_notebook(path, str(executed), cwd=str(Path(path).parent), progress_bar=True,
@@ -148,6 +152,7 @@ def _run_one(path: str, target: Path) -> tuple[Path, dict]:
         raise SystemExit(f"{why} {path}: the committed notebook and results are untouched; partial outputs: "
                          f"{failed}") from None
     finally:
+        marker.unlink(missing_ok=True)
         if beside is not None:
             beside.unlink(missing_ok=True)
 

@@ -21,7 +21,9 @@ VERDICT_RULE = (
     "Verdicts (the same rule for every row): a row with a 95% interval is *consistent* when the paper's value lies "
     f"inside it and the interval is informative (half-width <= {RATE_HALF_WIDTH} for a rate or a difference of "
     f"rates, <= {RELATIVE_HALF_WIDTH:.0%} of the paper's value otherwise), *inconclusive* when the paper's value "
-    "lies inside an uninformative interval, and *differs* when it lies outside; a count is *equal* or *differs*; a "
+    "lies inside an uninformative interval, and *differs* when it lies outside; a count (integer paper and ours) is "
+    "*equal* or *differs* by equality alone, whatever its bootstrap figures (shown beside it, they say how fragile "
+    "the count is); a "
     "bound (< or >) is *met* or *missed* by the interval's far end (the value itself without an interval); a value "
     "with neither gets *no interval*. Setup rows (design constants, equal by construction) and simulated rows "
     "(invented data) get no verdict. Each row's interval says what it covers (seeds, layouts, resamples).")
@@ -75,7 +77,11 @@ def value_text(row: dict) -> str:
     ci = row.get("ci95")
     if row["reproduced"] is None and _number(row["paper"]):
         return "missing (no value recorded)"
-    return _fmt(row["reproduced"]) + (f" [{_fmt(ci[0])}, {_fmt(ci[1])}]" if ci else "")
+    text = _fmt(row["reproduced"]) + (f" [{_fmt(ci[0])}, {_fmt(ci[1])}]" if ci else "")
+    if "bootstrap_p_at_least_point" in row:  # a count judged by equality: how fragile it is, not an interval
+        text += (f" (bootstrap: P(>= {_fmt(row['reproduced'])}) = {_fmt(row['bootstrap_p_at_least_point'])}, "
+                 f"P(all {_fmt(row['paper'])}) = {_fmt(row['bootstrap_p_all_paper_edges'])})")
+    return text
 
 
 def summary_rows(root: Path) -> list[dict]:

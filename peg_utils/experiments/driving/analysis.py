@@ -19,6 +19,7 @@ those means with the residual df, Bonferroni-adjusted (p times 3, CIs at 1 - 0.0
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from itertools import combinations
 
 import numpy as np
@@ -28,6 +29,7 @@ from statsmodels.stats.anova import anova_lm
 
 from peg_utils import paper
 from peg_utils.baselines import hamming, random_levels
+from peg_utils.io import select_config
 from peg_utils.stats import bonferroni_p, t_critical
 
 from .survey import PRIORITY_COLUMNS, SPECS
@@ -38,6 +40,30 @@ N_LEVELS = 3
 PAPER_ANOVA = paper.SURVEY_ANOVA.value
 PAPER_MEANS = paper.SURVEY_MEANS.value
 PAPER_SE = paper.SURVEY_SE.value
+PAPER_PARTICIPANTS = paper.SURVEY_PARTICIPANTS.value
+
+
+@dataclass(frozen=True)
+class Config:
+    """Everything notebook 04 sets, recorded in metrics.json."""
+
+    n_studies: int                  # simulated studies per generative model (main, inverse; the paper design)
+    n_null_studies: int             # simulated studies of the null model, whose false-positive rates are reported
+    eps: float = 0.1                # PeGLearn threshold on tanh-normalised scores (why: notebook 04, Sec. 2)
+    seed_study: int = 20220110      # seed of the simulated study: the paper's survey date, fixed before simulating
+    seed_random: int = 2022         # seed of the uniform-random orderings
+    k_clusters: int = 2             # K-means k of Km+SVM (the paper's choice; the elbow is shown too)
+    montecarlo_seed: int = 1000     # study k of a Monte Carlo run is simulate_study(seed = montecarlo_seed + k)
+    eps_grid: tuple = (0.0, 0.05, 0.1, 0.2, 0.3)  # the sensitivity table's eps
+
+
+#: ``full``: 5,000 null studies put a 95% Wilson interval of about +-0.7 points around a 5% rate.
+CONFIGS = {"fast": Config(n_studies=60, n_null_studies=60), "full": Config(n_studies=500, n_null_studies=5_000)}
+
+
+def config(budget: str | None = None) -> Config:
+    """The configuration of a budget ("fast" or "full"; default the current PEG_BUDGET)."""
+    return select_config(CONFIGS, budget)
 
 
 def peglearn_levels(graph) -> np.ndarray:
@@ -157,3 +183,120 @@ def run_analysis(survey: pd.DataFrame, pegl: Mapping[int, np.ndarray], kmsvm: Ma
     cell_means = scores.pivot_table(index="agent", columns="batch", values="score").reindex(list(AGENTS))
     return {"scores": scores, "cell_means": cell_means, "anova": anova_table(scores),
             "means": marginal_means(scores), "pairs": pairwise_bonferroni(scores)}
+
+
+def eps_stability_text(sensitivity: pd.DataFrame, eps: float) -> str:
+    """Which batches' graphs stay the same over the sensitivity table's eps (columns) and which change,
+    and from where: generated from the table."""
+    parts = []
+    for batch, row in sensitivity.iterrows():
+        values = list(row.items())
+        if len({v for _, v in values}) == 1:
+            parts.append(f"{batch} has the same graph ({values[0][1]}) at every eps of the table")
+        else:
+            changes = [f"{v} at eps = {e:g}" for k, (e, v) in enumerate(values) if k == 0 or v != values[k - 1][1]]
+            parts.append(f"{batch} changes with eps ({'; '.join(changes)})")
+    return f"At eps = {eps:g} (used): " + "; ".join(parts) + "."
+
+
+def simple_effects(scores: pd.DataFrame) -> pd.DataFrame:
+    """The agent effect within each batch (one-way ANOVA of the score on the agent, Bonferroni-adjusted
+    over the batches) and the agents' means there: what a significant agent x batch interaction calls
+    for instead of reading the main effect alone."""
+    from scipy import stats
+
+    rows = []
+    batches = sorted(scores["batch"].unique())
+    for b in batches:
+        cell = scores[scores["batch"] == b]
+        F, p = stats.f_oneway(*(cell.loc[cell["agent"] == a, "score"] for a in AGENTS))
+        rows.append({"batch": b, **{a: float(cell.loc[cell["agent"] == a, "score"].mean()) for a in AGENTS},
+                     "F_agent": float(F), "p_bonferroni": min(1.0, float(p) * len(batches))})
+    return pd.DataFrame(rows).set_index("batch")
+
+
+def interaction_text(anova: pd.DataFrame, simple: pd.DataFrame, alpha: float = 0.05) -> str:
+    """What the interaction test says about how to read the agent effect, from the tables."""
+    F, p = float(anova.loc["agent:batch", "F"]), float(anova.loc["agent:batch", "p"])
+    best = {b: min(AGENTS, key=lambda a: row[a]) for b, row in simple.iterrows()}
+    per_batch = "; ".join(f"batch {b}: {best[b]} lowest, F = {row.F_agent:.1f}, Bonferroni p = {row.p_bonferroni:.2g}"
+                          for b, row in simple.iterrows())
+    if p < alpha:
+        return (f"The agent x batch interaction is significant here (F = {F:.2f}, p = {p:.2g}), unlike the paper's "
+                f"(F = {PAPER_ANOVA['agent:batch']['F']}, p = {PAPER_ANOVA['agent:batch']['p']}): the agent effect "
+                f"differs between batches, so its main effect alone would mislead, and the analysis a real study "
+                f"with such an interaction needs is the agent effect within each batch ({per_batch}).")
+    return (f"The agent x batch interaction is not significant (F = {F:.2f}, p = {p:.2g}), as in the paper, so the "
+            f"main effect of agent can be read on its own; within each batch: {per_batch}.")
+
+
+def null_inflation_text(rates: Mapping, runs: pd.DataFrame, alpha: float = 0.05) -> str:
+    """The null model's false-positive rates with their intervals, and why H2's exceeds the nominal rate
+    when it does: a participant's PH and KH scores are correlated, which the pairwise test (on the
+    ANOVA's pooled error, as if the three scores were independent) ignores."""
+    r = float(runs["corr_PH_KH"].median())
+    lines = [f"Over {rates['n']:,} null studies: the agent test rejects in {rates['agent_effect']:.1%} "
+             f"[{rates['agent_effect_ci'][0]:.1%}, {rates['agent_effect_ci'][1]:.1%}], H1 is accepted in "
+             f"{rates['H1']:.1%} [{rates['H1_ci'][0]:.1%}, {rates['H1_ci'][1]:.1%}] and H2 in {rates['H2']:.1%} "
+             f"[{rates['H2_ci'][0]:.1%}, {rates['H2_ci'][1]:.1%}] (95% Wilson intervals over the studies; nominal "
+             f"{alpha:.0%} for the agent test; accepting a hypothesis needs a Bonferroni p (3 pairs, two-sided) "
+             f"below {alpha:g} in its direction, so at most {alpha / 6:.2%} per hypothesis)."]
+    if rates["H2_ci"][0] > alpha / 6:
+        lines.append(f"H2's rate is above what the rule allows. Under the null a participant's PH and KH scores "
+                     f"correlate (median r = {r:.2f} over the studies): both are distances from the same random "
+                     f"priorities to two fixed orderings. The test of PH - KH uses the ANOVA's pooled error as if "
+                     f"the two were independent; with r < 0 their difference varies more than that assumes "
+                     f"(Var(PH - KH) = Var(PH) + Var(KH) - 2 Cov), so it rejects too often. A paired test per "
+                     f"participant, or the repeated-measures ANOVA below, takes the correlation into account.")
+    else:
+        lines.append(f"A participant's PH and KH scores correlate at a median r = {r:.2f}; H2's rate stays within "
+                     f"what the rule allows.")
+    return " ".join(lines)
+
+
+def metrics_rows(kept: pd.DataFrame, res: Mapping, rates: pd.DataFrame, null_rates: Mapping,
+                 power_analytic: float, calibrated: pd.DataFrame, rm: Mapping, cfg: Config) -> list[dict]:
+    """Notebook 04's rows of metrics.json, the paper's numbers from `peg_utils.paper`; every row is
+    "simulated" (the answers are)."""
+    an, mm, pr = res["anova"], res["means"], res["pairs"]
+    rows = [
+        {"key": "survey_n_participants", "label": "participants kept after the attention check",
+         "paper": PAPER_PARTICIPANTS, "reproduced": len(kept), "unit": "participants",
+         "n": kept.attrs["n_recruited"]},
+        {"key": "survey_df_resid", "label": "ANOVA residual df", "paper": PAPER_ANOVA["Residual"]["df"],
+         "reproduced": int(an.loc["Residual", "df"]), "unit": "df"},
+    ] + [
+        {"key": key, "label": f"ANOVA F, {label} (simulated answers)", "paper": PAPER_ANOVA[term]["F"],
+         "reproduced": float(an.loc[term, "F"]), "unit": "F"}
+        for key, term, label in (("survey_F_interaction", "agent:batch", "agent x batch"),
+                                 ("survey_F_agent", "agent", "agent"), ("survey_F_batch", "batch", "batch"))
+    ] + [
+        {"key": "survey_partial_eta2_agent", "label": "partial eta^2, agent (simulated answers)",
+         "paper": PAPER_ANOVA["agent"]["partial_eta2"], "reproduced": float(an.loc["agent", "partial_eta2"]),
+         "unit": "fraction"},
+    ] + [
+        {"key": f"survey_mean_{a}", "label": f"marginal mean Hamming score {a} (simulated answers)",
+         "paper": PAPER_MEANS[a], "reproduced": float(mm.loc[a, "mean"]), "unit": "fraction",
+         "n": int((res["scores"]["agent"] == a).sum()), "ci95": [float(mm.loc[a, "ci_lo"]), float(mm.loc[a, "ci_hi"])]}
+        for a in AGENTS
+    ] + [
+        {"key": f"survey_p_PH_vs_{o}", "label": f"Bonferroni p, PH vs {o} (paper: p < .001; simulated answers)",
+         "paper": None, "reproduced": float(pr.loc[f"PH - {o}" if f"PH - {o}" in pr.index else f"{o} - PH",
+                                                   "p_bonferroni"]), "unit": "p"} for o in ("RH", "KH")
+    ] + [
+        {"key": f"survey_null_{name}_rate", "label": f"null model (priorities independent of the videos): {what}, "
+         f"over {null_rates['n']:,} studies (95% Wilson interval)", "paper": None,
+         "reproduced": null_rates[name], "unit": "fraction", "n": null_rates["n"], "ci95": null_rates[f"{name}_ci"]}
+        for name, what in (("agent_effect", "agent test rejects"), ("H1", "H1 accepted"), ("H2", "H2 accepted"))
+    ] + [
+        {"key": "survey_power_main_sim", "label": "main model: H1 accepted (power)", "paper": None,
+         "reproduced": float(rates.loc["main", "H1"]), "unit": "fraction", "n": cfg.n_studies},
+        {"key": "survey_power_paper_design", "label": "power of the agent test, paper's design at the paper's "
+         "partial eta^2 (analytic)", "paper": None, "reproduced": power_analytic, "unit": "fraction"},
+        {"key": "survey_F_agent_calibrated", "label": "ANOVA F, agent: paper's design with the paper's marginal "
+         "means (median)", "paper": PAPER_ANOVA["agent"]["F"], "reproduced": float(calibrated["F_agent"].median()),
+         "unit": "F", "n": cfg.n_studies},
+        {"key": "survey_mixed_p_agent", "label": "repeated-measures ANOVA p, agent (main simulated study)",
+         "paper": None, "reproduced": rm["p_agent"], "unit": "p"},
+    ]
+    return [{**r, "kind": "simulated"} for r in rows]

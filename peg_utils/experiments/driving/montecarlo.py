@@ -74,7 +74,8 @@ def study_statistics(scores: pd.DataFrame, alpha: float = ALPHA) -> dict:
     cells = scores.groupby(["agent", "batch"])["score"].agg(["mean", "size"])
     means = {a: cells.loc[a, "mean"].mean() for a in AGENTS}
     var = {a: mse * (1.0 / cells.loc[a, "size"]).sum() / len(BATCHES) ** 2 for a in AGENTS}
-    out = {"F_agent": F, "p_agent": p, **means}
+    wide = scores.pivot(index="participant_id", columns="agent", values="score")
+    out = {"F_agent": F, "p_agent": p, **means, "corr_PH_KH": float(wide["PH"].corr(wide["KH"]))}
     for h, other in (("H1", "RH"), ("H2", "KH")):
         t = (means["PH"] - means[other]) / np.sqrt(var["PH"] + var[other])
         p_bonf = bonferroni_p(t, df, 3)
@@ -95,9 +96,17 @@ def monte_carlo(video_scores, pegl, kmsvm, model: StudyModel, n_studies: int = 5
 
 
 def rejection_rates(runs: pd.DataFrame, alpha: float = ALPHA) -> dict:
-    """Fraction of studies with p_agent < alpha, H1 accepted and H2 accepted (with n)."""
-    return {"n": len(runs), "agent_effect": float((runs["p_agent"] < alpha).mean()),
-            "H1": float(runs["H1_accepted"].mean()), "H2": float(runs["H2_accepted"].mean())}
+    """Fraction of studies with p_agent < alpha, H1 accepted and H2 accepted (with n), each with its
+    95% Wilson interval over the studies (``<name>_ci``)."""
+    from statsmodels.stats.proportion import proportion_confint
+
+    hits = {"agent_effect": runs["p_agent"] < alpha, "H1": runs["H1_accepted"], "H2": runs["H2_accepted"]}
+    out = {"n": len(runs)}
+    for name, hit in hits.items():
+        out[name] = float(hit.mean())
+        out[f"{name}_ci"] = [float(v) for v in proportion_confint(int(hit.sum()), len(runs), alpha=0.05,
+                                                                  method="wilson")]
+    return out
 
 
 def paper_design_scores(rng: np.random.Generator, n_per_batch=(49, 49, 48), means=None) -> pd.DataFrame:

@@ -242,3 +242,62 @@ def best_on(means: pd.DataFrame, criteria: Iterable[str], groups: Iterable[str] 
             top: int = 2) -> pd.Series:
     """Per group: whether every one of ``criteria`` ranks among its ``top`` best mean ratings (`criterion_ranks`)."""
     return (criterion_ranks(means, groups)[list(criteria)] <= top).all(axis=1)
+
+
+def count_probabilities(matched_boot: Mapping[str, np.ndarray], comparison: pd.DataFrame) -> pd.DataFrame:
+    """Per graph (and "total"): the paper's edges we reproduce (the point), the paper's count, and over
+    the bootstrap resamples the mean count, P(count >= point) and P(every paper edge reproduced).
+
+    A percentile interval of a count near its ceiling can lie below its own point (most resamples lose
+    an edge the full data has), so the counts get these probabilities, which say how fragile the point
+    is, instead of an interval; the rows are judged by equality of the counts."""
+    rows = {}
+    for key, counts in matched_boot.items():
+        point, paper = int(comparison.loc[key, "matched"]), int(comparison.loc[key, "reference_edges"])
+        counts = np.asarray(counts)
+        rows[key] = {"point": point, "paper": paper, "bootstrap_mean": round(float(counts.mean()), 2),
+                     "p_at_least_point": round(float((counts >= point).mean()), 3),
+                     "p_all_paper_edges": round(float((counts >= paper).mean()), 3)}
+    return pd.DataFrame(rows).T
+
+
+def metrics_rows(groups, means: Mapping[str, pd.DataFrame], detail: Mapping[str, dict], paper_edges: Mapping,
+                 comparison: pd.DataFrame, counts: pd.DataFrame, graphs: Mapping, n_best: int, n_levels: int,
+                 n_knot: int, eps: float, synthetic: bool) -> list[dict]:
+    """Notebook 05's rows of metrics.json (``counts``: `count_probabilities`); every row is "simulated"
+    on the synthetic sample, which gets no verdicts."""
+    note = " (SYNTHETIC data, not JIGSAWS)" if synthetic else ""
+    short = {"Needle_Passing": "needle", "Suturing": "suturing"}
+
+    def fragility(key):
+        c = counts.loc[key]
+        return {"bootstrap_p_at_least_point": float(c.p_at_least_point),
+                "bootstrap_p_all_paper_edges": float(c.p_all_paper_edges)}
+
+    rows = []
+    for g in groups:
+        n, d = int(means["Knot_Tying"].loc[g, "n"]), detail[g]
+        rows += [
+            {"key": f"knot_{g}_paper_edges", "label": f"Knot-Tying {g}: edges in the graph (paper figure vs learned, "
+             f"eps={eps}; equal counts, not equal edges: see edges_matched){note}",
+             "paper": len(paper_edges[g]), "reproduced": d["learned_edges"], "unit": "edges", "n": n},
+            {"key": f"knot_{g}_edges_matched", "label": f"Knot-Tying {g}: paper edges reproduced with the same "
+             f"direction (judged by equality; bootstrap P(count >= ours) beside it){note}",
+             "paper": len(paper_edges[g]), "reproduced": d["matched"], "unit": "edges", "n": n, **fragility(g)},
+            {"key": f"knot_{g}_edges_reversed", "label": f"Knot-Tying {g}: paper edges learned reversed{note}",
+             "paper": 0, "reproduced": d["reversed"], "unit": "edges", "n": n},
+        ]
+    rows.append({"key": "knot_edges_matched_total", "label": f"Knot-Tying: paper edges reproduced, all four graphs "
+                 f"(eps={eps}; judged by equality; bootstrap P(count >= ours) beside it){note}",
+                 "paper": int(comparison.loc["total", "reference_edges"]),
+                 "reproduced": int(comparison.loc["total", "matched"]), "unit": "edges", "n": n_knot,
+                 **fragility("total")})
+    rows.append({"key": "jigsaws_levels_best_on_Q_and_TM", "label": "JIGSAWS: task x level groups (E, I, N of 3 tasks) "
+                 f"whose two best mean ratings are Q and TM (paper: all){note}",
+                 "paper": n_levels, "reproduced": n_best, "unit": "groups"})
+    for task, tag in short.items():
+        for g in groups:
+            rows.append({"key": f"{tag}_{g}_edges", "label": f"{task.replace('_', '-')} {g}: edges of the learned "
+                         f"graph (eps={eps}){note}", "paper": None, "reproduced": len(graphs[task][g].edges()),
+                         "unit": "edges", "n": int(means[task].loc[g, "n"])})
+    return [{**row, "kind": "simulated"} for row in rows] if synthetic else rows

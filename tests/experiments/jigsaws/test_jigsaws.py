@@ -2,7 +2,6 @@
 choice, the analysis helpers, the paper transcription in notebook 05 and - when the licensed release files
 are available (``JIGSAWS_DIR``) - the real data (skipped cleanly otherwise)."""
 
-import ast
 import json
 import os
 import subprocess
@@ -286,14 +285,10 @@ def test_vote_graph_hasse_and_extremes():
 # --- the paper's figure as transcribed in notebook 05 ---
 
 def paper_edges():
-    """PAPER_KNOT_EDGES as written in the notebook (the single transcription of the paper's figure)."""
-    for cell in json.loads(NOTEBOOK.read_text())["cells"]:
-        source = "".join(cell["source"])
-        if cell["cell_type"] == "code" and "PAPER_KNOT_EDGES = {" in source:
-            for node in ast.parse(source).body:
-                if isinstance(node, ast.Assign) and node.targets[0].id == "PAPER_KNOT_EDGES":
-                    return ast.literal_eval(node.value)
-    raise AssertionError(f"no PAPER_KNOT_EDGES cell in {NOTEBOOK}")
+    """The single transcription of the paper's figure (`peg_utils.paper`), which the notebook reads."""
+    from peg_utils import paper
+
+    return paper.JIGSAWS_KNOT_EDGES.value
 
 
 def test_paper_transcription_has_58_edges_in_four_dags():
