@@ -37,6 +37,7 @@ GRID_ALPHA = _v(0.1, "Double Q-learning's learning rate in the grid world", "App
 DEMONSTRATIONS_BASELINE = _v(8, "demonstrations of the grid world and 2D car comparisons (m)",
                              "Sec. 4.1, first paragraph")
 FEWER_DEMOS_THAN_IRL = _v(4, "PeGLearn needs at least this many times fewer demonstrations than IRL", "Sec. 4.1")
+CAR2D_REWARD_SECONDS = _v(30.0, "reward inference time of either DAG (upper bound)", "Sec. 4.1, 2D driving results")
 CAR2D_EDGES = _v((("phi1", "phi2"), ("phi1", "phi3"), ("phi1", "phi4"), ("phi2", "phi4"), ("phi3", "phi4")),
                  "the 2D car's learned DAG (edge u -> v: u ranks above v)", "Sec. 4.1, Fig. 2D driving (a)")
 

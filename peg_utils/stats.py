@@ -78,17 +78,18 @@ def bonferroni_p(t: float, df: float, comparisons: int) -> float:
     return min(1.0, comparisons * 2 * float(stats.t.sf(abs(t), df)))
 
 
-def seeds_for_half_width(a, b, half_width: float, most: int = 10_000) -> int:
+def seeds_for_half_width(a, b, half_width: float, most: int = 10_000) -> int | None:
     """Seeds per arm for which the 95% Welch interval of mean(a) - mean(b) would have ``half_width``
     (unclipped), if the arms spread as ``a`` and ``b`` do (sample variances, equal seeds per arm): the
     smallest n with t(df) sqrt((s_a^2 + s_b^2) / n) <= half_width, df from Welch-Satterthwaite.
-    ``most`` + 1 means "more than ``most``"."""
+    ``most`` + 1 means "more than ``most``"; None when neither arm varies (more seeds of the same
+    say nothing new)."""
     a, b = _values(a), _values(b)
     if not half_width > 0 or a.size < 2 or b.size < 2:
         raise ValueError(f"need half_width > 0 and >= 2 values per arm, got {half_width}, {a.size}, {b.size}")
     va, vb = a.var(ddof=1), b.var(ddof=1)
     if va + vb == 0:
-        return 2
+        return None
     for n in range(2, most + 1):
         df = (va + vb) ** 2 / ((va ** 2 + vb ** 2) / (n - 1))
         if stats.t.ppf(0.5 + LEVEL / 2, df) * np.sqrt((va + vb) / n) <= half_width:

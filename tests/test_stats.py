@@ -59,7 +59,7 @@ def test_seeds_for_half_width_inverts_the_welch_interval():
     for k, inside in ((n, True), (n - 1, False)):  # n seeds per arm reach the half-width, n - 1 do not
         df = (va + vb) ** 2 / ((va ** 2 + vb ** 2) / (k - 1))
         assert bool(sps.t.ppf(0.975, df) * np.sqrt((va + vb) / k) <= 0.10) is inside
-    assert seeds_for_half_width([0.5, 0.5], [0.2, 0.2], 0.1) == 2
+    assert seeds_for_half_width([0.0, 0.0], [0.0, 0.0], 0.1) is None  # no spread: seeds cannot help
     assert seeds_for_half_width(a, b, 1e-6, most=50) == 51
 
 

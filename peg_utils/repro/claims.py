@@ -45,7 +45,9 @@ CLAIMS = (
     Claim("Sec. 4.1, 2D car", "The learned DAG of the 2D driving task is the paper's figure (phi1 on top)",
           ("car2d_dag_edges_matched", "car2d_dag_edges_reversed", "car2d_dag_edges_extra")),
     Claim("Sec. 4.1, 2D car", "The learned rewards follow the task's entities: high at the goal, low near the "
-          "obstacle", ("car2d_reward_goal_minus_obstacle_peglearn", "car2d_reward_goal_minus_obstacle_manual")),
+          "obstacle (checked against shuffled-score and random-DAG controls)",
+          ("car2d_reward_beats_controls", "car2d_reward_goal_minus_obstacle_peglearn",
+           "car2d_reward_goal_minus_obstacle_manual")),
     Claim("Sec. 4.2, MiR100", "PPO succeeds about as often on PeGLearn's reward as on the expert's (79% vs 81%)",
           ("mir_ppo_difference_peglearn_expert", "mir_ppo_success_peglearn", "mir_ppo_success_expert")),
     Claim("Sec. 4.2, MiR100", "D4PG succeeds about as often on PeGLearn's reward as on the expert's (90% vs 93%; "
@@ -53,6 +55,8 @@ CLAIMS = (
                         "mir_offpolicy_success_expert")),
     Claim("Sec. 4.2, MiR100", "Agents trained on PeGLearn's reward beat the demonstrations (+29 points PPO, "
           "+40 D4PG)", ("mir_improvement_over_demos_ppo", "mir_improvement_over_demos_offpolicy")),
+    Claim("Sec. 4.2, MiR100", "The learned reward increases towards the goal (reward maps; checked against "
+          "shuffled-score and random-DAG controls)", ("mir_reward_map_beats_controls",)),
     Claim("Sec. 4.1-4.2", "Reward inference takes under 30 s",
           ("car2d_reward_inference_s_peglearn", "car2d_reward_inference_s_manual", "mir_reward_inference_s")),
     Claim("Sec. 4.3, user study", "H1/H2: participants' rankings are closer to PeGLearn's (PH) than to the "

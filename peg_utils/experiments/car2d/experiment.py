@@ -68,6 +68,7 @@ def score_demos(demos, names=None, t_fast: float = T_FAST,
 #: The paper's learned DAG (`peg_utils.paper`, Sec. 4.1, Fig. "Results for the 2-D autonomous driving simulator" (a)).
 PAPER_EDGES = paper.CAR2D_EDGES.value
 PAPER_GRAPH = PerformanceGraph.from_edges(SPEC_NAMES, PAPER_EDGES)
+PAPER_REWARD_SECONDS = paper.CAR2D_REWARD_SECONDS.value
 #: The LfD-STL user DAG: hard specs first (App.: the goal "depends on" obstacle and workspace), then
 #: the goal, then reaching it fast.
 USER_EDGES = (("phi2", "phi1"), ("phi3", "phi1"), ("phi1", "phi4"))

@@ -141,7 +141,11 @@ def sensitivity_text(table: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def policy_text(summary: pd.DataFrame, target: float = 0.8) -> str:
+#: Our target for a usable reward (beyond the paper, which trains no policy here): mean success >= 0.8.
+POLICY_TARGET = 0.8
+
+
+def policy_text(summary: pd.DataFrame, target: float = POLICY_TARGET) -> str:
     """One line per DAG: mean success over seeds with its interval, and whether it meets ``target``."""
     lines = []
     for dag, row in summary.iterrows():
@@ -156,11 +160,14 @@ def policy_text(summary: pd.DataFrame, target: float = 0.8) -> str:
 def closing_table(cmp: dict, matches_user: bool, seconds: dict, summary: pd.DataFrame,
                   rank_corr: float) -> pd.DataFrame:
     """Paper vs ours for every quantity of notebook 02, from the computed values."""
-    rows = [("learned DAG: paper's edges matched (of 5)", "5", str(cmp["matched"])),
+    rows = [(f"learned DAG: paper's edges matched (of {len(ce.PAPER_EDGES)})", str(len(ce.PAPER_EDGES)),
+             str(cmp["matched"])),
             ("learned DAG: edges reversed / extra", "0 / 0", f"{cmp['reversed']} / {cmp['extra']}"),
             ("learned DAG orders the specs as the user DAG", "no (phi1 on top)", "yes" if matches_user else "no"),
-            ("reward inference, PeGLearn DAG (s, max over seeds)", "< 30", f"{seconds['peglearn']:.1f}"),
-            ("reward inference, user DAG (s, max over seeds)", "< 30", f"{seconds['manual']:.1f}"),
+            ("reward inference, PeGLearn DAG (s, max over seeds)", f"< {ce.PAPER_REWARD_SECONDS:g}",
+             f"{seconds['peglearn']:.1f}"),
+            ("reward inference, user DAG (s, max over seeds)", f"< {ce.PAPER_REWARD_SECONDS:g}",
+             f"{seconds['manual']:.1f}"),
             ("reward maps: rank correlation PeGLearn vs user", "not given", f"{rank_corr:.2f}")]
     for dag, row in summary.iterrows():
         rows.append((f"PPO success on the {LABELS[dag]} reward (beyond the paper)", "not trained",
@@ -169,7 +176,8 @@ def closing_table(cmp: dict, matches_user: bool, seconds: dict, summary: pd.Data
     return pd.DataFrame(rows, columns=["quantity", "paper", "ours"]).set_index("quantity")
 
 
-def diagnosis_text(summary: pd.DataFrame, finals: pd.DataFrame, profiles: dict, target: float = 0.8) -> str:
+def diagnosis_text(summary: pd.DataFrame, finals: pd.DataFrame, profiles: dict,
+                   target: float = POLICY_TARGET) -> str:
     """Per DAG, from the measured paths and rewards: how the episodes end, what staying there is worth
     against the goal, and whether the reward peaks before the goal along the good demonstrations."""
     lines = []
@@ -195,3 +203,71 @@ def diagnosis_text(summary: pd.DataFrame, finals: pd.DataFrame, profiles: dict, 
                      f"there for ever is worth {f.value_staying_there:.0f}, the goal {f.value_of_the_goal:.0f}; "
                      f"{reading}. {peak[0].upper() + peak[1:]}.")
     return "\n".join(lines)
+
+
+def entity_controls(demos, Z: pd.DataFrame, graph, cfg, seed: int = 0) -> pd.DataFrame:
+    """Does "the reward follows the entities" (`goal_minus_obstacle` > 0) need the demonstrations'
+    scores at all? The PeGLearn reward's contrast beside two controls fitted the same way: the scores
+    shuffled among the demonstrations, and the DAG replaced by a random chain of the specs. Given the
+    reward rule's time ramp (later states of a demonstration get more of its score), almost any reward
+    could pass "> 0"; the claim rests on the data only if PeGLearn's contrast beats both controls."""
+    from peg_utils.peglearn import PerformanceGraph
+    from peg_utils.rl.sb3 import demo_reward_range
+
+    rng = np.random.default_rng(seed)
+    shuffled = pd.DataFrame(Z.to_numpy()[rng.permutation(len(Z))], index=Z.index, columns=Z.columns)
+    order = list(rng.permutation(graph.specs))
+    chain = PerformanceGraph.from_edges(graph.specs, [(u, v, 1.0) for u, v in zip(order, order[1:])])
+    rows = []
+    for name, scores, dag in (("PeGLearn", Z, graph), ("control: shuffled demonstration scores", shuffled, graph),
+                              (f"control: random DAG ({' > '.join(order)})", Z, chain)):
+        fit = ce.infer_dag_rewards(demos, scores, dag, seed=seed, hidden=cfg.reward_hidden, max_epochs=cfg.max_epochs)
+        values, extent = ce.reward_map(fit.reward)
+        values = np.clip(values, *demo_reward_range(fit.reward, ce.demo_state_arrays(demos)))
+        rows.append({"reward": name, "goal_minus_obstacle": goal_minus_obstacle(values, extent)})
+    return pd.DataFrame(rows).set_index("reward").round(4)
+
+
+def metrics_rows(cmp: dict, matches_user: bool, contrast: dict, controls: pd.DataFrame, rank_corr: float,
+                 seconds: dict, summary: pd.DataFrame, cfg) -> list[dict]:
+    """Notebook 02's rows of metrics.json, the paper's numbers from `peg_utils.paper`."""
+    n_paper = len(ce.PAPER_EDGES)
+    ours, best = float(controls.iloc[0].goal_minus_obstacle), float(controls.iloc[1:].goal_minus_obstacle.max())
+    rows = [
+        {"key": "car2d_dag_edges_matched", "label": f"2D car: edges of the paper's DAG learned with the same direction "
+         f"(of {n_paper})", "paper": n_paper, "reproduced": cmp["matched"], "unit": "edges"},
+        {"key": "car2d_dag_edges_reversed", "label": "2D car: edges of the paper's DAG learned reversed",
+         "paper": 0, "reproduced": cmp["reversed"], "unit": "edges"},
+        {"key": "car2d_dag_edges_extra", "label": "2D car: learned edges between specs the paper's DAG leaves unordered",
+         "paper": 0, "reproduced": cmp["extra"], "unit": "edges"},
+        {"key": "car2d_dag_matches_user_dag", "label": "2D car: the learned DAG orders the specs as the user DAG "
+         "(1 = yes; the paper's does not)", "paper": 0, "reproduced": int(matches_user), "unit": "0/1"},
+    ] + [
+        {"key": f"car2d_reward_goal_minus_obstacle_{k}",
+         "label": f"2D car, {LABELS[k]} reward (seed 0): mean at the goal minus mean in the parked car's d_obs < 3 "
+                  "region, share of the map's range (paper: rewards follow the entities, read as > 0; almost any "
+                  "reward passes this, see car2d_reward_beats_controls)",
+         "paper": 0.0, "reproduced": round(v, 4), "unit": "fraction", "bound": "lower"} for k, v in contrast.items()
+    ] + [
+        {"key": "car2d_reward_beats_controls",
+         "label": "2D car: the PeGLearn reward's goal-minus-obstacle contrast minus the best control's (shuffled "
+                  f"demonstration scores, random DAG: {', '.join(f'{v:.3f}' for v in controls.iloc[1:].goal_minus_obstacle)};"
+                  f" ours {ours:.3f}); > 0 when the scores, not the fitting, make the reward follow the entities",
+         "paper": 0.0, "reproduced": round(ours - best, 4), "unit": "fraction", "bound": "lower",
+         "controls": controls.iloc[1:].goal_minus_obstacle.to_dict()},
+        {"key": "car2d_reward_rank_corr", "label": "2D car: Spearman rank correlation of the PeGLearn and user-DAG "
+         "reward maps (seed 0)", "paper": None, "reproduced": round(rank_corr, 4), "unit": "rho"},
+    ] + [
+        {"key": f"car2d_reward_inference_s_{key}", "label": f"2D car: reward inference wall time, {LABELS[key]}, max "
+         f"over {cfg.seeds} seeds (paper: < {ce.PAPER_REWARD_SECONDS:g} s)", "paper": ce.PAPER_REWARD_SECONDS,
+         "reproduced": round(seconds[key], 2), "unit": "s", "bound": "upper"} for key in ("peglearn", "manual")
+    ]
+    for key in ("peglearn", "manual"):
+        s = summary.loc[key]
+        rows.append({"key": f"car2d_policy_success_{key}",
+                     "label": f"2D car: PPO success on the {LABELS[key]} reward, mean over seeds (beyond the paper; "
+                              "95% t-interval over seeds)",
+                     "paper": None, "reproduced": round(float(s.success), 4), "unit": "fraction", "n": cfg.episodes,
+                     "ci95": [round(float(s.ci_lo), 4), round(float(s.ci_hi), 4)], "n_seeds": int(s.n_seeds),
+                     "seeds_learned": int(s.seeds_learned), "ci_over": "seeds", "per_seed": s.per_seed})
+    return rows

@@ -63,9 +63,12 @@ def comparisons(summary: pd.DataFrame) -> pd.DataFrame:
     for algo in ("PPO", "TD3"):
         ours, ci = difference(summary.loc[f"{algo}_peglearn", "per_seed"], summary.loc[f"{algo}_expert", "per_seed"])
         paper = PAPER[f"{algo}_peglearn"] - PAPER[f"{algo}_expert"]
+        a = summary.loc[f"{algo}_peglearn", "per_seed"] + summary.loc[f"{algo}_expert", "per_seed"]
+        constant = len(set(a)) == 1  # every seed of both arms alike: no interval can be formed
         rows.append({"algo": algo, "paper_diff": round(paper, 3), "ours_diff": round(ours, 3),
                      "ci_lo": round(ci[0], 3), "ci_hi": round(ci[1], 3),
-                     "paper_diff_inside_ours": bool(ci[0] <= paper <= ci[1])})
+                     "paper_diff_inside_ours": None if constant else bool(ci[0] <= paper <= ci[1]),
+                     "no_interval": constant})
     return pd.DataFrame(rows).set_index("algo")
 
 
@@ -91,6 +94,10 @@ def results_text(summary: pd.DataFrame, comp: pd.DataFrame, budget: pd.DataFrame
                      f"{row.n_seeds} seeds (per seed {row.per_seed}, {episodes} test layouts each); the paper's "
                      f"{PAPER[agent]:.2f} is {READING[said]}.")
     for algo, row in comp.iterrows():
+        if row.no_interval:
+            lines.append(f"- **{algo}: PeGLearn minus expert** {row.ours_diff:+.2f}: every seed of both arms alike, so "
+                         f"no interval and no verdict (the paper's {row.paper_diff:+.2f} cannot be tested here).")
+            continue
         lines.append(f"- **{algo}: PeGLearn minus expert** {row.ours_diff:+.2f} [{row.ci_lo:+.2f}, {row.ci_hi:+.2f}] "
                      f"(Welch 95% interval over seeds) vs the paper's {row.paper_diff:+.2f}: the paper's difference is "
                      f"{READING[verdict(row.paper_diff, row.ours_diff, ci95=[row.ci_lo, row.ci_hi], unit='fraction')]}."
@@ -181,9 +188,10 @@ def decisive_seeds(summary: pd.DataFrame, runs_table: pd.DataFrame, half_width: 
         a, b = summary.loc[f"{algo}_peglearn", "per_seed"], summary.loc[f"{algo}_expert", "per_seed"]
         n = seeds_for_half_width(a, b, half_width)
         seconds = runs_table[runs_table.algo == algo].groupby("reward").train_s.mean().sum()  # one run of each arm
-        rows.append({"algo": algo, "seeds_now": int(len(a)), "seeds_needed": int(n),
-                     "cpu_hours": round(n * seconds / 3600, 1),
-                     "hours_on_cores": round(n * seconds / 3600 / workers, 1)})
+        rows.append({"algo": algo, "seeds_now": int(len(a)), "seeds_needed": None if n is None else int(n),
+                     "cpu_hours": None if n is None else round(n * seconds / 3600, 1),
+                     "hours_on_cores": None if n is None else round(n * seconds / 3600 / workers, 1),
+                     "arms_constant": n is None, "level": float(np.mean(a))})
     return pd.DataFrame(rows).set_index("algo")
 
 
@@ -231,8 +239,9 @@ def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.Data
                      "label": f"{algo}: PeGLearn minus expert success (paper {PAPER[algo + '_peglearn']:.2f} - "
                               f"{PAPER[algo + '_expert']:.2f}; Welch 95% interval over seeds)",
                      "paper": row.paper_diff, "reproduced": row.ours_diff, "unit": "fraction",
-                     "ci95": [row.ci_lo, row.ci_hi], "n_seeds": int(summary.loc[f"{algo}_peglearn", "n_seeds"]),
-                     "ci_over": "seeds"})
+                     **({"note": "every seed of both arms alike: no interval"} if row.no_interval else
+                        {"ci95": [row.ci_lo, row.ci_hi]}),
+                     "n_seeds": int(summary.loc[f"{algo}_peglearn", "n_seeds"]), "ci_over": "seeds"})
     for row in improvement.itertuples():
         rows.append({"key": f"mir_improvement_over_demos_{row.Index}",
                      "label": f"{row.algo} PeGLearn success minus the demonstrations' {PAPER_DEMO_SUCCESS:.2f} "
@@ -267,7 +276,11 @@ def decisive_text(decisive: pd.DataFrame, comp: pd.DataFrame) -> str:
     for algo, row in decisive.iterrows():
         c = comp.loc[algo]
         half = (c.ci_hi - c.ci_lo) / 2
-        if half <= DECISIVE_HALF_WIDTH:
+        if row.arms_constant:
+            lines.append(f"- **{algo}**: every seed of both arms succeeded in the same fraction {row.level:.2f} of the "
+                         f"test layouts, so there is no interval and more seeds would say nothing new: the agents "
+                         f"must train further (see the budget rule) before the claim can be tested.")
+        elif half <= DECISIVE_HALF_WIDTH:
             lines.append(f"- **{algo}**: the interval [{c.ci_lo:+.2f}, {c.ci_hi:+.2f}] is within "
                          f"+-{DECISIVE_HALF_WIDTH} "
                          f"of its centre with {int(row.seeds_now)} seeds per arm: decided.")
@@ -277,3 +290,45 @@ def decisive_text(decisive: pd.DataFrame, comp: pd.DataFrame) -> str:
                          f"+-{DECISIVE_HALF_WIDTH}, about "
                          f"{row.cpu_hours:g} CPU-hours at this budget ({row.hours_on_cores:g} h on 2 cores).")
     return "\n".join(lines)
+
+
+def reward_map_controls(demos, Z: pd.DataFrame, graph, layout: dict, cfg, seed: int = 0) -> pd.DataFrame:
+    """Does the PeGLearn reward rise towards the goal because of what the demonstrations show? The rank
+    correlation of its reward map with the expert's potential -50 p (`experiment.reward_maps`), beside
+    two controls fitted the same way: the demonstrations' scores shuffled among them (each demonstration
+    gets another's r), and the DAG replaced by a random chain of the specs (random eq. 2 weights). A
+    control that correlated as well would show the map's shape comes from the fitting, not the scores."""
+    from scipy.stats import spearmanr
+
+    from peg_utils.peglearn import PerformanceGraph
+    from peg_utils.rl.sb3 import demo_reward_range
+
+    from . import experiment as me
+
+    rng = np.random.default_rng(seed)
+    shuffled = pd.DataFrame(Z.to_numpy()[rng.permutation(len(Z))], index=Z.index, columns=Z.columns)
+    order = list(rng.permutation(graph.specs))
+    chain = PerformanceGraph.from_edges(graph.specs, [(u, v, 1.0) for u, v in zip(order, order[1:])])
+    rows = []
+    for name, scores, dag in (("PeGLearn", Z, graph), ("control: shuffled demonstration scores", shuffled, graph),
+                              (f"control: random DAG ({' > '.join(order)})", Z, chain)):
+        fit = me.peglearn_reward(demos, scores, dag, seed=seed, hidden=cfg.reward_hidden, max_epochs=cfg.max_epochs)
+        lo, hi = demo_reward_range(fit.reward, [d["states"] for d in demos])
+        maps = me.reward_maps(lambda X, f=fit.reward, a=lo, b=hi: np.clip(f(X), a, b), layout)
+        free = maps["free"]
+        rows.append({"reward": name, "spearman_vs_potential": float(spearmanr(maps["learned"][free],
+                                                                             maps["expert"][free]).statistic)})
+    return pd.DataFrame(rows).set_index("reward").round(3)
+
+
+def reward_map_row(controls: pd.DataFrame) -> dict:
+    """The metrics row of `reward_map_controls`: PeGLearn's map correlation minus the best control's,
+    which must be above 0 (a lower bound) for "the reward rises towards the goal" to rest on the data."""
+    ours = float(controls.iloc[0].spearman_vs_potential)
+    best = float(controls.iloc[1:].spearman_vs_potential.max())
+    return {"key": "mir_reward_map_beats_controls",
+            "label": "reward map: Spearman rho of the PeGLearn reward vs the expert's potential, minus the best "
+                     f"control's (ours {ours:.3f}; shuffled scores and random DAG: "
+                     f"{', '.join(f'{v:.3f}' for v in controls.iloc[1:].spearman_vs_potential)})",
+            "paper": 0.0, "reproduced": round(ours - best, 3), "unit": "rank correlation", "bound": "lower",
+            "spearman": ours, "controls": controls.iloc[1:].spearman_vs_potential.to_dict()}

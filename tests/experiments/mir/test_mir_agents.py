@@ -88,3 +88,21 @@ def test_improvement_over_demos_shifts_mean_and_interval():
     out = mr.improvement_over_demos(summary, 0.5)
     assert out.loc["ppo", "paper"] == pytest.approx(0.29) and out.loc["offpolicy", "paper"] == pytest.approx(0.40)
     assert out.loc["ppo", "ours"] == pytest.approx(0.3) and out.loc["offpolicy", "ci_lo"] == pytest.approx(0.35)
+
+
+def test_arms_that_never_vary_get_no_interval_and_no_seed_count():
+    """Every seed of both TD3 arms at 0.0 (nothing learned): no interval, no verdict, and the seeds
+    'needed' are undefined rather than 2 (more seeds of the same say nothing)."""
+    summary = pd.DataFrame({"per_seed": [[0.8, 0.6, 0.7], [0.7, 0.75, 0.6], [0.0] * 3, [0.0] * 3]},
+                           index=["PPO_expert", "PPO_peglearn", "TD3_expert", "TD3_peglearn"])
+    comp = mr.comparisons(summary)
+    assert comp.loc["TD3", "no_interval"] and comp.loc["TD3", "paper_diff_inside_ours"] is None
+    assert not comp.loc["PPO", "no_interval"]
+    runs = pd.DataFrame({"algo": ["PPO", "PPO", "TD3", "TD3"], "reward": ["expert", "peglearn"] * 2,
+                         "train_s": [100.0, 110.0, 400.0, 420.0]})
+    decisive = mr.decisive_seeds(summary, runs)
+    assert pd.isna(decisive.loc["TD3", "seeds_needed"]) and decisive.loc["TD3", "arms_constant"]
+    assert decisive.loc["PPO", "seeds_needed"] >= 2 and not decisive.loc["PPO", "arms_constant"]
+    assert "no interval" in mr.results_text(summary.assign(success=0.5, ci_lo=0.0, ci_hi=1.0, n_seeds=3),
+                                            comp, pd.DataFrame(), 100)
+    assert "train further" in mr.decisive_text(decisive, comp)
