@@ -238,7 +238,8 @@ def metrics_rows(cmp: dict, matches_user: bool, contrast: dict, controls: pd.Dat
          f"(of {n_paper})", "paper": n_paper, "reproduced": cmp["matched"], "unit": "edges"},
         {"key": "car2d_dag_edges_reversed", "label": "2D car: edges of the paper's DAG learned reversed",
          "paper": 0, "reproduced": cmp["reversed"], "unit": "edges"},
-        {"key": "car2d_dag_edges_extra", "label": "2D car: learned edges between specs the paper's DAG leaves unordered",
+        {"key": "car2d_dag_edges_extra",
+         "label": "2D car: learned edges between specs the paper's DAG leaves unordered",
          "paper": 0, "reproduced": cmp["extra"], "unit": "edges"},
         {"key": "car2d_dag_matches_user_dag", "label": "2D car: the learned DAG orders the specs as the user DAG "
          "(1 = yes; the paper's does not)", "paper": 0, "reproduced": int(matches_user), "unit": "0/1"},
@@ -251,7 +252,8 @@ def metrics_rows(cmp: dict, matches_user: bool, contrast: dict, controls: pd.Dat
     ] + [
         {"key": "car2d_reward_beats_controls",
          "label": "2D car: the PeGLearn reward's goal-minus-obstacle contrast minus the best control's (shuffled "
-                  f"demonstration scores, random DAG: {', '.join(f'{v:.3f}' for v in controls.iloc[1:].goal_minus_obstacle)};"
+                  "demonstration scores, random DAG: "
+                  f"{', '.join(f'{v:.3f}' for v in controls.iloc[1:].goal_minus_obstacle)};"
                   f" ours {ours:.3f}); > 0 when the scores, not the fitting, make the reward follow the entities",
          "paper": 0.0, "reproduced": round(ours - best, 4), "unit": "fraction", "bound": "lower",
          "controls": controls.iloc[1:].goal_minus_obstacle.to_dict()},
