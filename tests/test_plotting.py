@@ -224,3 +224,34 @@ def test_bar_chart_draws_one_dot_per_seed_on_its_bar():
     assert all(round(float(np.mean(d.get_xdata())), 6) in bars for d in dots)  # centred on a bar of "ours"
     assert [t.get_text() for t in ax.get_legend().get_texts()].count("per seed") == 1
     plt.close(fig)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_random_graphs_with_long_names_fit(seed):
+    """20 seeded random graphs of 5-8 specs with 20-40 character names, drawn as the CLI draws them."""
+    import warnings
+
+    import matplotlib.pyplot as plt
+
+    from peg_utils.cli.output import graph_figure
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 9))
+    words = ["safety", "comfort", "lane keeping", "goal reached", "smooth steering", "energy", "yielding",
+             "timing", "distance kept", "speed limit"]
+    names = []
+    while len(names) < n:
+        name = " ".join(rng.choice(words, size=3, replace=False)).capitalize()
+        name = (name + " of the whole drive")[:int(rng.integers(20, 41))].strip()
+        if len(name) >= 20 and name not in names:
+            names.append(name)
+    Z = rng.normal(size=(int(rng.integers(5, 40)), n)) + rng.uniform(0, 1.5) * rng.permutation(n)
+    with warnings.catch_warnings():  # made-up scores on one scale
+        warnings.simplefilter("ignore")
+        g = learn_graph(Z, float(rng.choice([0.0, 0.1, 0.3])), names)
+    fig = graph_figure(g, f"random graph {seed}", g.edges()[:1] and [g.edges()[0][:2]], 0.8,
+                       hasse=bool(seed % 2))
+    try:
+        assert _geometry_problems(fig, list(g.specs)) == []
+    finally:
+        plt.close(fig)
