@@ -145,3 +145,22 @@ def test_no_paper_number_is_typed_in_a_notebook_cell(path):
         assert hits, f"{path.name} types no paper number any more: remove it from PENDING"
     else:
         assert not hits, "paper numbers typed in cells (take them from peg_utils.paper):\n" + "\n".join(hits)
+
+
+#: Code lines (not blank, not comments) a notebook's cells may hold, and all notebooks together: cells
+#: call the package and show results; rules, rows and loops of work live in peg_utils, where tests and
+#: the commit stamp see them. Set at today's level (1,174 in all; 01 and 04 are the largest) so that
+#: logic cannot drift back into cells; lowered as notebooks move more into the package.
+MAX_CODE_LINES, MAX_CODE_LINES_TOTAL = 300, 1_200
+
+
+def code_lines(path) -> int:
+    cells = json.loads(path.read_text())["cells"]
+    return sum(1 for c in cells if c["cell_type"] == "code" for line in "".join(c["source"]).splitlines()
+               if line.strip() and not line.strip().startswith("#"))
+
+
+def test_notebook_cells_hold_little_code():
+    counts = {p.name: code_lines(p) for p in NOTEBOOKS}
+    assert all(n <= MAX_CODE_LINES for n in counts.values()), counts
+    assert sum(counts.values()) <= MAX_CODE_LINES_TOTAL, counts
