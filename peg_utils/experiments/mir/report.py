@@ -215,8 +215,10 @@ def improvement_probability(summary: pd.DataFrame, seed: int = 0) -> pd.DataFram
 
 def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.DataFrame, runs_table: pd.DataFrame,
                  cfg, demo_success, collisions_rated_safe: int, n_collisions: int,
-                 env_steps_per_s: float) -> list[dict]:
-    """Notebook 03's rows of metrics.json, the paper's numbers from `peg_utils.paper`."""
+                 env_steps_per_s: float, reward_seconds_alone: float) -> list[dict]:
+    """Notebook 03's rows of metrics.json, the paper's numbers from `peg_utils.paper`.
+    ``reward_seconds_alone``: the reward inference timed in the notebook itself, with no runs beside it
+    (the runs' own times share the cores with another run and are only quoted)."""
     def success_row(key, agent, steps):
         s = summary.loc[agent]
         return {"key": key, "label": f"{LABELS[agent]} ({steps:,} steps): success, mean over {int(s.n_seeds)} seeds "
@@ -248,7 +250,7 @@ def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.Data
                               "(95% t-interval over seeds)",
                      "paper": row.paper, "reproduced": row.ours, "unit": "fraction", "ci95": [row.ci_lo, row.ci_hi],
                      "n_seeds": int(summary.loc[f"{row.algo}_peglearn", "n_seeds"]), "ci_over": "seeds"})
-    seconds = runs_table.reward_inference_s.dropna().max()
+    during_runs = runs_table.reward_inference_s.dropna()
     rows += [{"key": "mir_collisions_rated_safe",
               "label": f"collision demonstrations with phi_s >= 0 (of {n_collisions}; phi_s is defined on the env's "
                        "collision test, so 0 by construction)",
@@ -262,10 +264,11 @@ def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.Data
               "(learning-curve evaluations left out; mean over runs)", "paper": None,
               "reproduced": round(float(speed["TD3"])), "unit": "steps/s"},
              {"key": "mir_reward_inference_s",
-              "label": f"PeGLearn reward inference (scores + MLP), CPU, max over "
-                       f"{len(runs_table.reward_inference_s.dropna())} "
-                       f"fits (paper: < {REWARD_SECONDS:g} s)",
-              "paper": REWARD_SECONDS, "reproduced": round(float(seconds), 1), "unit": "s", "bound": "upper"}]
+              "label": f"PeGLearn reward inference (scores + MLP), CPU, seed 0, timed in the notebook with nothing "
+                       f"else running (inside the {len(during_runs)} runs, sharing the 2 cores: "
+                       f"{during_runs.min():.1f}-{during_runs.max():.1f} s; paper: < {REWARD_SECONDS:g} s)",
+              "paper": REWARD_SECONDS, "reproduced": round(float(reward_seconds_alone), 1), "unit": "s",
+              "bound": "upper", "during_runs_s": [round(float(v), 1) for v in during_runs]}]
     return rows
 
 
