@@ -75,10 +75,12 @@ def test_dag_graph_and_bad_names():
 
 def test_policy_text_reads_the_interval_against_the_target():
     summary = pd.DataFrame({"success": [0.9, 0.5, 0.7], "ci_lo": [0.85, 0.3, 0.5], "ci_hi": [0.95, 0.7, 0.9],
-                            "n_seeds": [3, 3, 3], "per_seed": [[0.9] * 3, [0.5] * 3, [0.7] * 3]},
+                            "n_seeds": [3, 3, 3], "seeds_learned": [3, 0, 1],
+                            "per_seed": [[0.9] * 3, [0.5] * 3, [0.7] * 3]},
                            index=["peglearn", "manual", "peglearn"])
     lines = cr.policy_text(summary).splitlines()
     assert "meets" in lines[0] and "is below" in lines[1] and "inconclusive" in lines[2]
+    assert "3 of 3 seeds learned the task" in lines[0] and "0 of 3 seeds" in lines[1]
 
 
 def test_one_tiny_policy_run_end_to_end(monkeypatch):
