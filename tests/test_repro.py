@@ -67,8 +67,8 @@ def test_write_metrics_and_summary(results, monkeypatch):
     md, csv, claims = repro.build_summary()
     text = md.read_text()
     assert "| 01_x | A (`a`) | 0.8 | 0.79 | -0.01 | no interval |" in text
-    assert "| 01_x | C (`c`) | 10 | 20 | 10 | differs |" in text
-    header = "notebook,key,kind,label,paper,reproduced,ci95_lo,ci95_hi,difference,verdict"
+    assert "| 01_x | C (`c`) | 10 | 20 | 10 | differs (count) |" in text
+    header = "notebook,key,kind,label,paper,reproduced,ci95_lo,ci95_hi,difference,verdict,rule"
     assert csv.read_text().splitlines()[0] == header
     assert claims.name == "claims.md" and "not run" in claims.read_text()  # no paper metrics here
 
@@ -102,15 +102,57 @@ def test_verdict_bounds_use_the_far_end_of_the_interval():
     assert repro.verdict(30.0, 4.2, "upper") == "bound met"
     assert repro.verdict(30.0, 31.0, "upper") == "bound missed"
     assert repro.verdict(30.0, 30.0, "upper") == "bound met" and repro.verdict(0.5, 0.5, "lower") == "bound met"
-    assert repro.verdict(30.0, 25.0, "upper", ci95=[20.0, 33.0]) == "bound missed"
+    assert repro.verdict(30.0, 25.0, "upper", ci95=[20.0, 33.0]) == "inconclusive"  # straddles the bound
+    assert repro.verdict(30.0, 35.0, "upper", ci95=[31.0, 39.0]) == "bound missed"
+    assert repro.verdict(0.25, 0.5, "upper", ci95=[0.0625, 4.0]) == "inconclusive"
     assert repro.verdict(0.5, 0.7, "lower") == "bound met"
+    assert repro.verdict(0.5, 0.7, "lower", ci95=[0.55, 0.9]) == "bound met"
+    assert repro.verdict(0.5, 0.3, "lower", ci95=[0.1, 0.45]) == "bound missed"
+
+
+def test_parity_rows_are_judged_by_their_margin_alone():
+    """A row with a margin: parity when its interval lies inside +-margin, not when wholly outside, else
+    inconclusive; the paper's point does not enter (it may be absent)."""
+    v = repro.verdict
+    assert v(-0.01, -0.028, ci95=[-0.112, 0.057], unit="fraction", margin=0.10) == "inconclusive"
+    assert v(-0.01, 0.0, ci95=[-0.08, 0.09], unit="fraction", margin=0.10) == "consistent"
+    assert v(None, 0.0, ci95=[-0.08, 0.09], unit="fraction", margin=0.10) == "consistent"
+    assert v(-0.01, 0.3, ci95=[0.10, 0.5], unit="fraction", margin=0.10) == "differs"
+    assert v(-0.01, -0.3, ci95=[-0.5, -0.2], unit="fraction", margin=0.10) == "differs"
+    assert v(-0.01, 0.0, ci95=[-0.1, 0.05], unit="fraction", margin=0.10) == "inconclusive"  # touches the margin
+    assert v(-0.01, None, margin=0.10) == "missing" and v(-0.01, 0.0, margin=0.10) == "no interval"
+
+
+def test_informative_is_judged_on_the_unclipped_half_width():
+    """[0.6, 1.0] clipped from a half-width of 0.2017 is not informative, though its clipped half-width is 0.2."""
+    assert repro.verdict(0.81, 0.8, ci95=[0.6, 1.0], unit="fraction") == "consistent"
+    assert repro.verdict(0.81, 0.8, ci95=[0.6, 1.0], unit="fraction", half_width=0.2017) == "inconclusive"
+
+
+def test_every_row_names_its_rule():
+    from peg_utils.repro.summary import RULES, row_rule
+
+    assert row_rule({"paper": 0.8, "reproduced": 0.7}) == "interval"
+    assert row_rule({"paper": 15, "reproduced": 14}) == "count"
+    assert row_rule({"paper": 2.0, "reproduced": 0.1, "bound": "upper"}) == "bound"
+    assert row_rule({"paper": -0.01, "reproduced": 0.0, "margin": 0.1}) == "parity"
+    assert row_rule({"paper": 1, "reproduced": 1, "kind": "setup"}) == ""
+    assert set(RULES) == {"interval", "parity", "count", "bound"}
+    assert all(rule.text and rule.entered for rule in RULES.values())
+
+
+def test_summary_refuses_a_point_outside_its_own_interval(results):
+    repro.write_metrics("05_z", [{"key": "k", "label": "count", "paper": 58, "reproduced": 57, "unit": "edges",
+                                  "ci95": [49, 56]}])
+    with pytest.raises(repro.MetricsError, match="outside its own interval"):
+        repro.build_summary()
 
 
 def test_summary_marks_bounds(results):
     repro.write_metrics("02_y", [{"key": "t", "label": "time", "paper": 30.0, "reproduced": 4.0,
                                   "unit": "s", "bound": "upper"}])
     md, *_ = repro.build_summary()
-    assert "| 02_y | time (`t`) | < 30 | 4 | -26 | bound met |" in md.read_text()
+    assert "| 02_y | time (`t`) | < 30 | 4 | -26 | bound met (bound) |" in md.read_text()
     with pytest.raises(ValueError, match="bound"):
         repro.write_metrics("02_y", [{"key": "t", "label": "", "paper": 1, "reproduced": 1, "unit": "",
                                       "bound": "below"}])
@@ -283,7 +325,6 @@ def test_claim_verdicts_combine_the_row_verdicts():
     assert claim_verdict(Claim("s", "c", ("bad", "wide")), rows) == "not reproduced (rest inconclusive)"
     assert claim_verdict(Claim("s", "c", ("ok", "gone")), rows).startswith("not run (gone")
     assert claim_verdict(Claim("s", "c", ("ok",), untestable="no data"), rows) == "not testable here"
-    assert claim_verdict(Claim("s", "c", ("ok",), judgement="partly: because"), rows) == "partly (judgement)"
 
 
 def test_every_claim_is_backed_by_committed_metrics():

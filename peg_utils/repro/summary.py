@@ -7,6 +7,7 @@ import csv
 import io
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..io import replace_files
@@ -14,19 +15,54 @@ from . import MetricsError, read_metrics, results_dir
 
 #: Units of quantities on [0, 1] (success rates and their differences): their 95% interval is
 #: informative when its half-width is at most RATE_HALF_WIDTH; any other quantity's when it is at most
-#: RELATIVE_HALF_WIDTH x |paper|. Fixed before the rule was applied to any result.
+#: RELATIVE_HALF_WIDTH x |paper|. The half-width is the unclipped one when the row records it
+#: (``half_width``): clipping to [0, 1] never makes an interval informative.
 RATE_UNITS = {"fraction"}
 RATE_HALF_WIDTH, RELATIVE_HALF_WIDTH = 0.2, 0.25
-VERDICT_RULE = (
-    "Verdicts (the same rule for every row): a row with a 95% interval is *consistent* when the paper's value lies "
-    f"inside it and the interval is informative (half-width <= {RATE_HALF_WIDTH} for a rate or a difference of "
-    f"rates, <= {RELATIVE_HALF_WIDTH:.0%} of the paper's value otherwise), *inconclusive* when the paper's value "
-    "lies inside an uninformative interval, and *differs* when it lies outside; a count (integer paper and ours) is "
-    "*equal* or *differs* by equality alone, whatever its bootstrap figures (shown beside it, they say how fragile "
-    "the count is); a "
-    "bound (< or >) is *met* or *missed* by the interval's far end (the value itself without an interval); a value "
-    "with neither gets *no interval*. Setup rows (design constants, equal by construction) and simulated rows "
-    "(invented data) get no verdict. Each row's interval says what it covers (seeds, layouts, resamples).")
+
+
+@dataclass(frozen=True)
+class Rule:
+    """A rule that turns a metrics row into a verdict: what it says and when it entered the repository
+    relative to the results it judges (from the git history)."""
+
+    text: str
+    entered: str
+
+
+#: Every row is judged by exactly one of these (`row_rule`); summary.md names it beside each verdict and
+#: claims.md prints them all.
+RULES = {
+    "interval": Rule(
+        "a row with a 95% interval is *consistent* when the paper's value lies inside it and the interval is "
+        f"informative (unclipped half-width <= {RATE_HALF_WIDTH} for a rate or a difference of rates, "
+        f"<= {RELATIVE_HALF_WIDTH:.0%} of the paper's value otherwise), *inconclusive* when the paper's value lies "
+        "inside an uninformative interval, and *differs* when it lies outside; without an interval, *no interval*",
+        "commit 68b1fda (2026-12-16), after the first results of notebooks 01-05 had been committed (2026-12-12) "
+        "and seen; the unclipped half-width since 2026-12-20"),
+    "parity": Rule(
+        "a difference whose paper reading is 'the same' (a row with a ``margin``) is *consistent* (parity) when its "
+        "95% interval lies inside +-margin, *differs* when the interval lies wholly outside it, and *inconclusive* "
+        "otherwise",
+        "notebook 01's +-0.10 parity margin since commit 51877cd (2026-12-16), the commit that also first ran and "
+        "committed the 5-layout results it judges (git cannot order the two within one commit); the summary "
+        "uses it since 2026-12-20, after the results had been seen"),
+    "count": Rule(
+        "a count (the paper's value and ours both integers) is *equal* or *differs* by equality alone; its "
+        "bootstrap figures (shown beside it) say how fragile the count is, and are not an interval",
+        "commit 68b1fda (2026-12-16), after the results had been seen; the bootstrap figures since 56a660a "
+        "(2026-12-17)"),
+    "bound": Rule(
+        "a bound (the paper says < or >) is *bound met* when the whole 95% interval (the value itself without one) "
+        "lies on the bound's side, *bound missed* when the whole interval lies beyond it, and *inconclusive* when "
+        "the interval straddles it",
+        "commit 68b1fda (2026-12-16), after the results had been seen; the straddling case (no bound row had an "
+        "interval before) since 2026-12-20"),
+}
+VERDICT_RULE = ("Verdicts: each row is judged by one named rule. " +
+                "; ".join(f"*{name}*: {rule.text}" for name, rule in RULES.items()) +
+                ". Setup rows (design constants, equal by construction) and simulated rows (invented data) get no "
+                "verdict. Each row's interval says what it covers (seeds, layouts, resamples).")
 GOOD, BAD, UNSURE = {"consistent", "equal", "bound met"}, {"differs", "bound missed"}, {"inconclusive"}
 #: The verdict of a result row whose value is recorded as missing (null): shown, never judged.
 MISSING = "missing"
@@ -36,28 +72,54 @@ def _number(x) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
 
 
-def verdict(paper, reproduced, bound: str | None = None, ci95=None, unit: str = "", kind: str | None = None) -> str:
-    """The row verdict of `VERDICT_RULE`; `MISSING` for a result recorded as missing (null) beside a paper
-    value; '' when the paper or we give no scalar (or for setup/simulated rows)."""
-    if kind in ("setup", "simulated"):
+def row_rule(row: dict) -> str:
+    """The name of the rule (`RULES`) that judges a metrics row: ``parity`` for a row with a margin, ``bound``
+    for a bound, ``count`` for integers on both sides, ``interval`` otherwise; '' for setup and simulated rows."""
+    if row.get("kind") in ("setup", "simulated"):
         return ""
+    if row.get("margin") is not None:
+        return "parity"
+    if row.get("bound"):
+        return "bound"
+    if isinstance(row.get("paper"), int) and isinstance(row.get("reproduced"), int) and not any(
+            isinstance(row.get(k), bool) for k in ("paper", "reproduced")):
+        return "count"
+    return "interval"
+
+
+def verdict(paper, reproduced, bound: str | None = None, ci95=None, unit: str = "", kind: str | None = None,
+            margin: float | None = None, half_width: float | None = None) -> str:
+    """The row verdict of its rule (`RULES`, `row_rule`); `MISSING` for a result recorded as missing (null)
+    beside a paper value; '' when the paper or we give no scalar (or for setup/simulated rows).
+    ``half_width``: the interval's unclipped half-width, when the row records it."""
+    rule = row_rule({"kind": kind, "margin": margin, "bound": bound, "paper": paper, "reproduced": reproduced})
+    if not rule:
+        return ""
+    if rule == "parity":
+        if not _number(reproduced):
+            return MISSING
+        if ci95 is None:
+            return "no interval"
+        lo, hi = ci95
+        return "consistent" if -margin < lo and hi < margin else "differs" if lo >= margin or hi <= -margin \
+            else "inconclusive"
     if reproduced is None and _number(paper):
         return MISSING
     if not (_number(paper) and _number(reproduced)):
         return ""
     lo, hi = (ci95 if ci95 is not None else (reproduced, reproduced))
-    if bound == "upper":
-        return "bound met" if hi <= paper else "bound missed"
-    if bound == "lower":
-        return "bound met" if lo >= paper else "bound missed"
-    if isinstance(paper, int) and isinstance(reproduced, int):
+    if rule == "bound":
+        inside, beyond = (hi <= paper, lo > paper) if bound == "upper" else (lo >= paper, hi < paper)
+        return "bound met" if inside else "bound missed" if beyond or ci95 is None else "inconclusive"
+    if rule == "count":
         return "equal" if paper == reproduced else "differs"
     if ci95 is None:
         return "no interval"
     if not lo <= paper <= hi:
         return "differs"
+    half = (hi - lo) / 2 if half_width is None else half_width
     allowed = RATE_HALF_WIDTH if unit in RATE_UNITS else RELATIVE_HALF_WIDTH * abs(paper)
-    return "consistent" if (hi - lo) / 2 <= allowed + 1e-12 else "inconclusive"
+    return "consistent" if half <= allowed + 1e-12 else "inconclusive"
 
 
 def _fmt(v) -> str:
@@ -95,10 +157,16 @@ def summary_rows(root: Path) -> list[dict]:
             seen[r["key"]] = path
             num = _number(r["paper"]) and _number(r["reproduced"])
             ci = r.get("ci95")
+            if ci is not None and _number(r["reproduced"]) and not ci[0] <= r["reproduced"] <= ci[1]:
+                raise MetricsError(f"{path}: row {r['key']!r} = {r['reproduced']} lies outside its own interval {ci}: "
+                                   "an interval must cover its point (a count at its ceiling gets bootstrap "
+                                   "probabilities, not an interval)")
+            judged = verdict(r["paper"], r["reproduced"], r.get("bound"), ci, r["unit"], r.get("kind"),
+                             r.get("margin"), r.get("half_width"))
             out.append({"notebook": doc["notebook"], "key": r["key"], "label": r["label"],
                         "paper": r["paper"], "reproduced": r["reproduced"], "ci95": ci, "unit": r["unit"],
-                        "difference": (r["reproduced"] - r["paper"]) if num else None,
-                        "verdict": verdict(r["paper"], r["reproduced"], r.get("bound"), ci, r["unit"], r.get("kind")),
+                        "difference": (r["reproduced"] - r["paper"]) if num else None, "verdict": judged,
+                        "rule": row_rule(r) if judged not in ("", MISSING) else "", "margin": r.get("margin"),
                         "bound": r.get("bound"), "kind": r.get("kind") or "result",
                         "runtime_s": doc.get("runtime_s"), "budget": doc.get("budget"),
                         "git_commit": doc.get("git_commit")})
@@ -125,18 +193,20 @@ def runtime_table(rows: list[dict], root: Path) -> list[str]:
 
 def _table(rows: list[dict], verdicts: bool) -> list[str]:
     sign = {"upper": "< ", "lower": "> ", None: ""}
-    head = "| notebook | quantity | paper | reproduced [95% interval] | difference |" + (" verdict |" * verdicts)
+    head = "| notebook | quantity | paper | reproduced [95% interval] | difference |" + (" verdict (rule) |" * verdicts)
     lines = [head, "|---|---|---|---|---|" + ("---|" if verdicts else "")]
     for r in rows:
         line = (f"| {r['notebook']} | {r['label']} (`{r['key']}`) | {sign[r['bound']]}{_fmt(r['paper'])} "
                 f"| {value_text(r)} | {_fmt(r['difference'])} |")
-        lines.append(line + (f" {r['verdict']} |" if verdicts else ""))
+        judged = f"{r['verdict']} ({r['rule']})" if r["rule"] and r["verdict"] != "no interval" else r["verdict"]
+        lines.append(line + (f" {judged} |" if verdicts else ""))
     return lines
 
 
 def _csv_text(rows: list[dict]) -> str:
     buf = io.StringIO()
-    cols = ["notebook", "key", "kind", "label", "paper", "reproduced", "ci95_lo", "ci95_hi", "difference", "verdict"]
+    cols = ["notebook", "key", "kind", "label", "paper", "reproduced", "ci95_lo", "ci95_hi", "difference", "verdict",
+            "rule"]
     writer = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
     writer.writeheader()
     writer.writerows({**r, "ci95_lo": (r["ci95"] or [None])[0], "ci95_hi": (r["ci95"] or [None, None])[1]}
