@@ -55,8 +55,9 @@ from .peglearn import rank_levels
 from .rl.tabular import sampling_tables
 
 IRL_METHODS = ("maxent", "mce")
-#: Weight of the penalty ``||theta||^2 / 2`` on the per-demonstration log-likelihood (`irl`): the
-#: smaller of 0.0125 and 0.05 at which every MaxEnt and MCE fit of notebook 01 converges.
+#: Weight of the penalty ``||theta||^2 / 2`` on the per-demonstration log-likelihood (`irl`): of the two
+#: penalties tried on notebook 01's fits (0.0125 and 0.05), the one at which they converge, chosen before any
+#: success rate was looked at; notebook 01 flags each fit that still misses the tolerance.
 L2 = 0.05
 
 

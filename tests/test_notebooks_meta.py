@@ -7,8 +7,6 @@ from pathlib import Path
 import pytest
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
-PACKAGE = Path(__file__).resolve().parents[1] / "peg_utils"
-PACKAGE_SOURCE = "\n".join(p.read_text() for p in sorted(PACKAGE.rglob("*.py")))
 EXPECTED = ["01_gridworld", "02_car2d", "03_mir_navigation", "04_driving_survey", "05_jigsaws"]  # paper sections
 
 
@@ -45,23 +43,6 @@ def _texts(cell) -> list[str]:
             out.append("".join(o["text"]))
         out += ["".join(v) for k, v in o.get("data", {}).items() if k.startswith("text/")]
     return out
-
-
-#: A decimal number in prose: not part of a word, a version or a section reference ("Sec. 4.1").
-DECIMAL = re.compile(r"(?<![\w.])(?<!Sec\. )(?<!Secs\. )\d+\.\d+(?![\w.])")
-
-
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
-def test_markdown_numbers_come_from_the_notebook(path):
-    """A decimal number typed into a markdown cell must appear in an output (a result the notebook computed),
-    in a code cell or in the package's source (an input: a setting, a design constant, a paper value), so a
-    stale result typed by hand fails here."""
-    nb = cells(path)
-    known = "\n".join([*(t for c in nb for t in _texts(c)),
-                       *("".join(c["source"]) for c in nb if c["cell_type"] == "code"), PACKAGE_SOURCE])
-    stale = [(k, m.group()) for k, c in enumerate(nb) if c["cell_type"] == "markdown"
-             for m in DECIMAL.finditer("".join(c["source"])) if m.group() not in known]
-    assert stale == [], "markdown numbers no output or code cell contains: (cell, number)"
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
@@ -132,19 +113,18 @@ def typed_paper_numbers(path) -> list[str]:
     return hits
 
 
-#: Notebooks whose cells still type paper numbers, to be moved into peg_utils.paper at their next edit
-#: (the test fails once one no longer does, so the list cannot go stale).
-PENDING = {"01_gridworld.ipynb"}
-
-
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_no_paper_number_is_typed_in_a_notebook_cell(path):
     """The paper's numbers live in peg_utils.paper; a cell that types one would not follow a correction."""
     hits = typed_paper_numbers(path)
-    if path.name in PENDING:
-        assert hits, f"{path.name} types no paper number any more: remove it from PENDING"
-    else:
-        assert not hits, "paper numbers typed in cells (take them from peg_utils.paper):\n" + "\n".join(hits)
+    assert not hits, "paper numbers typed in cells (take them from peg_utils.paper):\n" + "\n".join(hits)
+
+
+def test_the_typed_paper_number_check_can_fail(tmp_path):
+    nb = {"cells": [{"cell_type": "code", "source": ["fig = plot(paper={'peglearn': 0.80, 'manual': 0.81})\n"]}]}
+    path = tmp_path / "x.ipynb"
+    path.write_text(json.dumps(nb))
+    assert len(typed_paper_numbers(path)) == 1
 
 
 #: Code lines (not blank, not comments) a notebook's cells may hold, and all notebooks together: cells

@@ -1,11 +1,12 @@
 """results/claims.md: one row per claim of the paper, its evidence (metrics rows) and a verdict.
 
-A claim's verdict comes from the verdicts of its evidence rows (`summary.VERDICT_RULE`): *reproduced*
+A claim's verdict comes from the verdicts of its evidence rows (each judged by one of `summary.RULES`): *reproduced*
 when every row is consistent, equal or meets its bound; *not reproduced* when every row differs or
 misses; *partly* when some rows pass and others fail or are inconclusive; *inconclusive* when no row
 fails or passes but some are inconclusive (the intervals are too wide to tell; more seeds or layouts
 would decide). A claim whose evidence is simulated or absent is *not testable here*, with what would
-make it testable. A claim decided by reading figures is marked *(judgement)* with its reason.
+make it testable. No verdict is typed by hand: a claim without a number in the paper states how it is
+read, and rows built on that reading decide it.
 """
 
 from __future__ import annotations
@@ -13,35 +14,40 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass
 
-from .summary import BAD, GOOD, MISSING, UNSURE, value_text
+from .summary import BAD, GOOD, MISSING, RULES, UNSURE, value_text
 
 
 @dataclass(frozen=True)
 class Claim:
-    """A claim of the paper: where, what it says (paraphrased, with its numbers), the metrics rows
-    that test it, and, for a claim no row can decide, the judgement or what would make it testable."""
+    """A claim of the paper: where, what it says (paraphrased, with its numbers; how a claim without a
+    number is read), the metrics rows that test it, and, for a claim no row can test, what would make it
+    testable."""
 
     section: str
     statement: str
     keys: tuple[str, ...] = ()
-    judgement: str | None = None  # "verdict: reason" for a claim read off figures, not decided by rows
     untestable: str | None = None  # why it cannot be tested here and what would make it testable
 
 
 CLAIMS = (
-    Claim("Sec. 4.1, grid world", "PeGLearn's reward reaches the user DAG's success rate (80% vs 81%, p = 0.2)",
+    Claim("Sec. 4.1, grid world", "PeGLearn's reward reaches the user DAG's success rate (parity of 80% and 81%, "
+          "p = 0.2; paired by layout)",
           ("grid5_p0.2_difference_peglearn_manual", "grid8_p0.2_difference_peglearn_manual",
-           "grid15_p0.2_difference_peglearn_manual", "grid5_p0.2_success_peglearn", "grid8_p0.2_success_peglearn",
-           "grid15_p0.2_success_peglearn")),
-    Claim("Sec. 4.1, grid world", "The learned performance graphs are similar to the user's DAG",
-          ("grid_dags_same_ordering",)),
-    Claim("Sec. 4.1, grid world", "PeGLearn and the user DAG lead to the same policies",
-          ("grid5_policy_agreement", "grid8_policy_agreement", "grid15_policy_agreement"),
-          judgement="partly: the greedy policies agree on most, not all, of the optimally reachable cells (our "
-                    "reading of 'same'; the paper gives no number), less on the larger grids"),
+           "grid15_p0.2_difference_peglearn_manual")),
+    Claim("Sec. 4.1, grid world", "At p = 0.2 both DAGs' rewards reach about 80% success (the paper's 80% and 81%; "
+          "grid size not stated, so every size is compared)",
+          ("grid5_p0.2_success_peglearn", "grid8_p0.2_success_peglearn", "grid15_p0.2_success_peglearn",
+           "grid5_p0.2_success_manual", "grid8_p0.2_success_manual", "grid15_p0.2_success_manual")),
+    Claim("Sec. 4.1, grid world", "The learned performance graphs are similar to the user's DAG (read as: its "
+          "edges learned in their direction, and the demonstrations ranked alike)",
+          ("grid_dag_user_edges_matched", "grid_dag_user_edges_reversed", "grid_demo_ranking_identical")),
+    Claim("Sec. 4.1, grid world", "PeGLearn and the user DAG lead to the same policies (read as: as alike as two "
+          "training seeds of one DAG)",
+          ("grid5_policy_agreement_minus_seed_agreement", "grid8_policy_agreement_minus_seed_agreement",
+           "grid15_policy_agreement_minus_seed_agreement")),
     Claim("Sec. 4.1, grid world", "PeGLearn adds at most 2 s to reward inference", ("peglearn_overhead_s",)),
     Claim("Sec. 4.1, grid world", "PeGLearn needs at least 4x fewer demonstrations than IRL",
-          ("grid8_m_needed_ratio_irl",)),
+          ("grid8_m_needed_ratio_peglearn_over_irl",)),
     Claim("Sec. 4.1, 2D car", "The learned DAG of the 2D driving task is the paper's figure (phi1 on top)",
           ("car2d_dag_edges_matched", "car2d_dag_edges_reversed", "car2d_dag_edges_extra")),
     Claim("Sec. 4.1, 2D car", "The learned rewards follow the task's entities: high at the goal, low near the "
@@ -74,8 +80,6 @@ def claim_verdict(claim: Claim, rows: dict[str, dict]) -> str:
     """The verdict of one claim from its rows' verdicts (module doc)."""
     if claim.untestable:
         return "not testable here"
-    if claim.judgement:
-        return claim.judgement.split(":")[0] + " (judgement)"
     missing = [k for k in claim.keys if k not in rows or rows[k].get("verdict") == MISSING]
     if missing:
         return f"not run ({', '.join(missing)} missing)"
@@ -94,6 +98,19 @@ def claim_verdict(claim: Claim, rows: dict[str, dict]) -> str:
     return "inconclusive" if not bad else "not reproduced (rest inconclusive)"
 
 
+#: A bound met with the value below this share of the bound is flagged: it could not have failed here.
+FAR_FROM_BINDING = 0.01
+
+
+def _far_from_binding(claim: Claim, rows: dict[str, dict]) -> str:
+    """A note for the claim's bound rows met with room to spare (`FAR_FROM_BINDING`): true, but no test."""
+    loose = [f"`{k}` is {rows[k]['reproduced'] / rows[k]['paper']:.2%} of its bound"
+             for k in claim.keys if k in rows and rows[k].get("bound") == "upper" and rows[k]["verdict"] == "bound met"
+             and rows[k]["paper"] and 0 <= rows[k]["reproduced"] < FAR_FROM_BINDING * rows[k]["paper"]]
+    return ("a bound that cannot bind at this scale (" + "; ".join(loose) + "): met, but no test of the claim"
+            if loose else "")
+
+
 def claims_table(summary: list[dict]) -> list[dict]:
     """Every claim with its evidence text and verdict, from the summary's rows (`summary_rows`)."""
     rows = {r["key"]: r for r in summary}
@@ -101,7 +118,7 @@ def claims_table(summary: list[dict]) -> list[dict]:
     for claim in CLAIMS:
         evidence = "; ".join(f"`{k}` = {value_text(rows[k])} ({rows[k]['verdict'] or rows[k]['kind']})"
                              for k in claim.keys if k in rows)
-        note = claim.untestable or (claim.judgement.split(":", 1)[1].strip() if claim.judgement else "")
+        note = claim.untestable or _far_from_binding(claim, rows)
         out.append({"section": claim.section, "statement": claim.statement, "evidence": evidence,
                     "verdict": claim_verdict(claim, rows), "note": note})
     return out
@@ -120,5 +137,8 @@ def claims_text(summary: list[dict]) -> str:
         note = f" {c['note'][:1].upper()}{c['note'][1:]}." if c["note"] else ""
         lines.append(f"| {c['section']} | {c['statement']} | {c['evidence'] or '-'} | **{c['verdict']}**.{note} |")
     counts = Counter(c["verdict"].split(" (")[0] for c in table)
-    lines += ["", "In all: " + ", ".join(f"{n} {v}" for v, n in counts.items()) + f", of {len(table)} claims."]
+    lines += ["", "In all: " + ", ".join(f"{n} {v}" for v, n in counts.items()) + f", of {len(table)} claims.", "",
+              "The row rules (`results/summary.md` names the one behind each row's verdict), and when each entered "
+              "the repository relative to the results it judges:", ""]
+    lines += [f"* **{name}**: {rule.text}. *Entered*: {rule.entered}." for name, rule in RULES.items()]
     return "\n".join(lines) + "\n"

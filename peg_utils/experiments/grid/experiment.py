@@ -29,7 +29,7 @@ from peg_utils.rewards import lfdstl_tabular, tabular_rewards
 from peg_utils.rl import tabular as rl
 from peg_utils.rl.runs import run_parallel
 from peg_utils.stats import paired_difference as paired_interval
-from peg_utils.stats import rate_interval
+from peg_utils.stats import rate_interval, t_interval
 from peg_utils.stl import normalize
 
 from .demos import DEMOS_PER_GRID, P_MAIN, SIZES, SLIPS, SPEC_NAMES, GridDemos, load, scores
@@ -296,14 +296,16 @@ def summarize(df: pd.DataFrame, by) -> pd.DataFrame:
 
     With several layouts in a group the interval is the t-interval over the layouts' means (each the
     mean over its training seeds), so it covers layouts, demonstration sets and seeds together
-    (``ci_over`` "layouts"); with one layout it is over the seeds (``ci_over`` "seeds")."""
+    (``ci_over`` "layouts"); with one layout it is over the seeds (``ci_over`` "seeds"). ``half_width`` is the
+    unclipped one, on which an interval is judged informative."""
     out = []
     for key, g in df.groupby(list(by), sort=False):
         layouts = g.groupby("layout")["success"].mean() if "layout" in g else pd.Series([g["success"].mean()])
         several = len(layouts) > 1
-        mean, ci = rate_interval(layouts if several else g["success"])
+        values = layouts if several else g["success"]
+        mean, ci = rate_interval(values)
         out.append({**dict(zip(by, key if isinstance(key, tuple) else (key,))), "success": mean,
-                    "ci_lo": ci[0], "ci_hi": ci[1], "n_layouts": len(layouts),
+                    "ci_lo": ci[0], "ci_hi": ci[1], "half_width": t_interval(values)[1], "n_layouts": len(layouts),
                     "seeds": int(len(g) / len(layouts)), "ci_over": "layouts" if several else "seeds"})
     return pd.DataFrame(out)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from peg_utils import paper
 from peg_utils.plotting import METHOD_COLORS
 
 #: Display name, colour (the package's method colours) and line style of every method and control.
@@ -211,9 +212,11 @@ def _per_size(summary: pd.DataFrame, method: str, sizes) -> str:
     return " / ".join(_cell(summary, n, method) for n in sizes)
 
 
-def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ablation, spacing, sweep,
-               optimal_p, fits, overhead, dags, runtime, layouts, m_max, m_summary, target) -> str:
-    """The notebook's closing discussion as Markdown, every number formatted from the results."""
+def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, gap, ablation, spacing, sweep,
+               optimal_p, fits, overhead, graphs, runtime, layouts, m_max, m_summary, target, margin) -> str:
+    """The notebook's closing discussion as Markdown, every number formatted from the results; ``margin``:
+    the parity margin of the verdicts (`rules.PARITY_MARGIN`)."""
+    peg = paper.value(paper.GRID_SUCCESS)
     sizes = list(optimal)
     grids = " / ".join(f"{n}x{n}" for n in sizes)
     beaten = [f"{n}x{n}" for n in sizes if _row(with_tv, "goal only", size=n)["success"]
@@ -233,15 +236,19 @@ def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ab
         n = int(d["size"])
         parts.append(f"{n}x{n}: {_cell(with_tv, n, 'peglearn')} vs {_cell(with_tv, n, 'manual')}, difference "
                      f"{d['difference']:+.2f} [{d['ci_lo']:+.2f}, {d['ci_hi']:+.2f}] → **{d['verdict']}**")
-    out.append("* **PeGLearn vs the user DAG** (paper 0.80 vs 0.81 at p = 0.2; rule: parity if the paired "
-               "difference's interval lies inside ±0.10). " + "; ".join(parts) + ". The optimal policy reaches "
+    out.append(f"* **PeGLearn vs the user DAG** (paper {peg['peglearn']:.2f} vs {peg['manual']:.2f} at p = 0.2; "
+               f"rule: parity if the paired difference's interval lies inside ±{margin:.2f}). " + "; ".join(parts) + ". The optimal policy reaches "
                + " / ".join(f"{optimal[n]:.2f}" for n in sizes) + " (mean over layouts).")
-    same = int(dags["same ordering as the user DAG"].sum())
-    ranking = int(dags["same demo ranking"].sum())
-    out.append(f"* **Similar graphs?** The learned DAG orders the specs as the user's DAG on {same} of "
-               f"{len(dags)} layouts (all sizes); the two DAGs rank the 8 demonstrations identically on {ranking} "
-               f"of {len(dags)}. The learned DAGs put φ2 (reach the goal) at or near the top, because a safe "
-               "demonstration that passes next to an obstacle scores 0 on φ1 (min d_obs − 1) but 1 on φ2.")
+    n_grids, n_user = len(graphs), int((graphs["matched"] + graphs["reversed"] + graphs["missing"]).iloc[0])
+    counts = graphs["matched"].value_counts().sort_index(ascending=False)
+    out.append(f"* **Similar graphs?** Of the user DAG's {n_user} edges the learned DAG has "
+               + ", ".join(f"{int(k)} on {int(v)} grid{'s' * (v != 1)}" for k, v in counts.items())
+               + f" ({int(graphs['matched'].sum())} of {n_user * n_grids} in all; {int(graphs['reversed'].sum())} "
+               f"reversed, {int(graphs['extra'].sum())} extra); it orders the specs as the user's DAG on "
+               f"{int(graphs['same ordering'].sum())} of {n_grids} grids, and the two DAGs rank the demonstrations "
+               f"identically on {int(graphs['same demo ranking'].sum())} of {n_grids}. The learned DAGs put φ2 "
+               "(reach the goal) at or near the top, because a safe demonstration that passes next to an obstacle "
+               "scores 0 on φ1 (min d_obs − 1) but 1 on φ2.")
     out.append("* **Same policies?** Share of optimally reachable cells where the PeGLearn and user-DAG policies "
                "(same layout and seed) choose the same action: "
                + " / ".join(f"{agree.loc[n, 'PeGLearn vs user DAG']:.2f}" for n in sizes)
@@ -250,10 +257,12 @@ def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ab
                + ", and each DAG's policy agrees with the optimal one on "
                + " / ".join(f"{agree.loc[n, 'PeGLearn vs optimal']:.2f}" for n in sizes) + " (PeGLearn) and "
                + " / ".join(f"{agree.loc[n, 'user DAG vs optimal']:.2f}" for n in sizes) + " (user DAG). "
-               + _agreement_verdict(agree, sizes))
+               + _agreement_verdict(gap, margin))
     stars = ", ".join(f"{name(k)} {v if v is not None else f'> {m_max}'}" for k, v in m_star.items())
     out.append(f"* **Demonstrations needed (8x8)**, m* by the rule written before the runs: {stars}; "
-               f"m*(best IRL) / m*(PeGLearn) = {ratio_text} (paper: at least 4). " + _m_curves(m_summary, target))
+               f"m*(PeGLearn) / m*(best IRL) = {ratio_text} (the claim, 'at least "
+               f"{paper.FEWER_DEMOS_THAN_IRL.value} times fewer', needs at most {1 / paper.FEWER_DEMOS_THAN_IRL.value:g} "
+               "over the whole interval). " + _m_curves(m_summary, target))
     main_d = ablation.loc["(a) main"]
     lines = "; ".join(f"{v}: {r['peglearn']:.2f} vs {r['manual']:.2f}, difference {r['difference']:+.2f} "
                       f"[{r['ci_lo']:+.2f}, {r['ci_hi']:+.2f}]" for v, r in ablation.iterrows())
@@ -266,7 +275,7 @@ def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ab
                f"M = max |R| is {sp.loc['peglearn', 'max |R| (= M)']:.2f} vs {sp.loc['manual', 'max |R| (= M)']:.2f}: "
                "the goal's value M / (1 − γ) is set by the failures for both, and the rewards along successful paths "
                "are a different fraction of it. "
-               + _ablation_verdict(ablation))
+               + _ablation_verdict(ablation, margin))
     ps = sorted(sweep["p"].unique())
     sw = {m: " / ".join(f"{_row(sweep, m, p=p)['success']:.2f}" for p in ps)
           for m in ("peglearn", "manual", "maxent", "mce")}
@@ -284,25 +293,26 @@ def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ab
                + " vs ".join(f"{_row(sweep, 'mce', p=p)['success']:.2f}" for p in (0.1, 0.2))
                + " (section 8 draws both rewards).")
     out.append(f"* **Run time.** PeGLearn adds at most {1000 * max(overhead.values()):.1f} ms to reward inference "
-               f"over the user DAG (paper: within 2 s). IRL fits took up to {fits['seconds'].max():.1f} s. The "
+               f"over the user DAG (paper: within {paper.GRID_OVERHEAD_SECONDS.value:g} s; a bound that cannot bind "
+               "at this scale). IRL fits took up to {fits['seconds'].max():.1f} s. The "
                f"whole notebook ran in {runtime / 60:.1f} min.")
     return "\n".join(out)
 
 
-def _ablation_verdict(ablation: pd.DataFrame) -> str:
-    """One sentence on what the 15x15 ablation isolates, from its intervals (inside +-0.10 = no difference)."""
+def _ablation_verdict(ablation: pd.DataFrame, margin: float) -> str:
+    """One sentence on what the 15x15 ablation isolates, from its intervals (inside +-margin = no difference)."""
     def small(v):
         r = ablation.loc[v]
-        return r["ci_lo"] > -0.10 and r["ci_hi"] < 0.10
+        return r["ci_lo"] > -margin and r["ci_hi"] < margin
     main, rescaled, longer = (ablation.loc[v] for v in ablation.index)
     text = []
     if small(ablation.index[1]) and not small(ablation.index[0]):
-        text.append("With the scores rescaled, the difference's interval lies inside ±0.10: the two DAGs differ "
-                    "through the spacing of their demonstration scores against M, not through their order.")
+        text.append(f"With the scores rescaled, the difference's interval lies inside ±{margin:.2f}: the two DAGs "
+                    "differ through the spacing of their demonstration scores against M, not through their order.")
     elif small(ablation.index[1]):
-        text.append("With the scores rescaled the difference stays inside ±0.10, as it already was.")
+        text.append(f"With the scores rescaled the difference stays inside ±{margin:.2f}, as it already was.")
     else:
-        text.append("Rescaling the scores does not bring the difference inside ±0.10.")
+        text.append(f"Rescaling the scores does not bring the difference inside ±{margin:.2f}.")
     both = rescaled["peglearn"] - main["peglearn"], rescaled["manual"] - main["manual"]
     more = longer["peglearn"] - main["peglearn"], longer["manual"] - main["manual"]
     text.append(f"Rescaling changes the success by {both[0]:+.2f} (PeGLearn) and {both[1]:+.2f} (user DAG); twice "
@@ -310,14 +320,18 @@ def _ablation_verdict(ablation: pd.DataFrame) -> str:
     return " ".join(text)
 
 
-def _agreement_verdict(agree: pd.DataFrame, sizes) -> str:
-    """Whether the two DAGs' policies differ more than two seeds of one DAG do (within 0.05 = as much)."""
-    gaps = [agree.loc[n, "PeGLearn vs user DAG"] - agree.loc[n, "user DAG, seed i vs i+1"] for n in sizes]
-    if all(abs(g) <= 0.05 for g in gaps):
-        return ("So the two DAGs' policies differ about as much as two training seeds of the same DAG do: 'the same "
-                "policies' up to the learner's own seed-to-seed variation, not action for action.")
-    return ("The two DAGs' policies differ by " + " / ".join(f"{g:+.2f}" for g in gaps)
-            + " from the seed-to-seed agreement of one DAG.")
+def _agreement_verdict(gap: pd.DataFrame, margin: float) -> str:
+    """What the agreement gap (`rules.agreement_gap`) says per size, by its parity verdicts."""
+    parts = [f"{n}x{n} {g['gap']:+.2f} [{g['ci_lo']:+.2f}, {g['ci_hi']:+.2f}] → {g['verdict']}"
+             if g["verdict"] != "missing" else f"{n}x{n}: one seed, no reference" for n, g in gap.iterrows()]
+    verdicts = set(gap["verdict"])
+    reading = ("the two DAGs' policies are as alike as two training seeds of one DAG: 'the same policies' up to the "
+               "learner's own seed-to-seed variation, not action for action" if verdicts == {"consistent"} else
+               "on no size do they differ from it beyond the margin; where the interval is wider than the margin, "
+               "more layouts would decide" if "differs" not in verdicts else
+               "on some size they differ beyond the margin")
+    return (f"Their agreement minus the seed-to-seed one (paired by layout; parity within ±{margin:.2f}): "
+            + "; ".join(parts) + f": {reading}.")
 
 
 def _m_curves(m_summary: pd.DataFrame, target: float) -> str:
