@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..stats import rate_interval
+from ..stats import rate_interval, t_interval
 
 SCHEDULER_VARIABLE = "PEG_DASK_SCHEDULER"
 #: Seconds to wait for the next result before reporting the jobs still running (env ``PEG_JOB_TIMEOUT``):
@@ -298,13 +298,15 @@ LEARNED_RATE = 0.9
 
 
 def seed_summary(rates: dict) -> pd.DataFrame:
-    """Per group (e.g. agent): mean over its seeds, the 95% t-interval over seeds (clipped to [0, 1]),
+    """Per group (e.g. agent): mean over its seeds, the 95% t-interval over seeds (clipped to [0, 1]; its
+    unclipped ``half_width`` beside it),
     the number of seeds, how many of them learned the task (`LEARNED_RATE`) and the per-seed values.
     ``rates`` maps a group to its per-seed rates."""
     rows = []
     for group, values in rates.items():
         mean, ci = rate_interval(values)
-        rows.append({"group": group, "success": mean, "ci_lo": ci[0], "ci_hi": ci[1], "n_seeds": len(values),
+        rows.append({"group": group, "success": mean, "ci_lo": ci[0], "ci_hi": ci[1],
+                     "half_width": t_interval(values)[1], "n_seeds": len(values),
                      "seeds_learned": int(sum(float(v) >= LEARNED_RATE for v in values)),
                      "per_seed": [round(float(v), 3) for v in values]})
     return pd.DataFrame(rows).set_index("group")

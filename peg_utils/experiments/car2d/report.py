@@ -270,6 +270,7 @@ def metrics_rows(cmp: dict, matches_user: bool, contrast: dict, controls: pd.Dat
                      "label": f"2D car: PPO success on the {LABELS[key]} reward, mean over seeds (beyond the paper; "
                               "95% t-interval over seeds)",
                      "paper": None, "reproduced": round(float(s.success), 4), "unit": "fraction", "n": cfg.episodes,
-                     "ci95": [round(float(s.ci_lo), 4), round(float(s.ci_hi), 4)], "n_seeds": int(s.n_seeds),
+                     "ci95": [round(float(s.ci_lo), 4), round(float(s.ci_hi), 4)],
+                     "half_width": round(float(s.half_width), 4), "n_seeds": int(s.n_seeds),
                      "seeds_learned": int(s.seeds_learned), "ci_over": "seeds", "per_seed": s.per_seed})
     return rows

@@ -89,7 +89,8 @@ def results_text(summary: pd.DataFrame, comp: pd.DataFrame, budget: pd.DataFrame
     """The notebook's reading of its results, every number from the computed tables."""
     lines = []
     for agent, row in summary.iterrows():
-        said = verdict(PAPER[agent], float(row.success), ci95=[row.ci_lo, row.ci_hi], unit="fraction")
+        said = verdict(PAPER[agent], float(row.success), ci95=[row.ci_lo, row.ci_hi], unit="fraction",
+                       half_width=float(row.half_width))
         lines.append(f"- **{LABELS[agent]}**: {row.success:.2f} [{row.ci_lo:.2f}, {row.ci_hi:.2f}] over "
                      f"{row.n_seeds} seeds (per seed {row.per_seed}, {episodes} test layouts each); the paper's "
                      f"{PAPER[agent]:.2f} is {READING[said]}.")
@@ -224,7 +225,8 @@ def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.Data
         return {"key": key, "label": f"{LABELS[agent]} ({steps:,} steps): success, mean over {int(s.n_seeds)} seeds "
                                      "(95% t-interval over seeds)",
                 "paper": PAPER[agent], "reproduced": round(float(s.success), 3), "unit": "fraction", "n": cfg.episodes,
-                "ci95": [round(float(s.ci_lo), 3), round(float(s.ci_hi), 3)], "n_seeds": int(s.n_seeds),
+                "ci95": [round(float(s.ci_lo), 3), round(float(s.ci_hi), 3)],
+                "half_width": round(float(s.half_width), 3), "n_seeds": int(s.n_seeds),
                 "ci_over": "seeds", "n_test_layouts": cfg.episodes, "per_seed": s.per_seed}
 
     speed = runs_table.groupby("algo").steps_per_s.mean()
