@@ -1,14 +1,18 @@
 """One configuration per experiment: the budgets carry the same keys, fast never exceeds full (nor full
-the paper's budget, where an experiment has one), and the resolved configuration goes into metrics.json."""
+the paper's budget, where an experiment has one), every setting is read by the code, and the resolved
+configuration goes into metrics.json."""
 
 import dataclasses
 import json
+import re
 from numbers import Number
+from pathlib import Path
 
 import pytest
 
 from peg_utils import repro
 from peg_utils.experiments.car2d import experiment as car2d
+from peg_utils.experiments.driving import analysis as driving
 from peg_utils.experiments.grid import experiment as grid
 from peg_utils.experiments.jigsaws import analysis as jigsaws
 from peg_utils.experiments.mir import experiment as mir
@@ -69,3 +73,28 @@ def test_metrics_record_the_resolved_config(tmp_path, monkeypatch):
     recorded = json.loads(path.read_text())["config"]
     assert recorded["timesteps"] == car2d.CONFIGS["full"].timesteps and recorded["reward_hidden"] == [200, 200]
     assert recorded["ppo"]["gamma"] == 0.99 and recorded["eps"] == car2d.EPS
+
+
+ROOT = Path(__file__).resolve().parents[2]
+CODE = "\n".join(p.read_text() for p in [*(ROOT / "peg_utils").rglob("*.py"), *(ROOT / "notebooks").glob("*.ipynb")])
+
+
+def unread_fields(config_class, code: str = CODE) -> list[str]:
+    """Config fields that no code reads (as ``.name`` or a job's ``setting("name")``): recorded in
+    metrics.json, yet changing one could change nothing."""
+    return [f.name for f in dataclasses.fields(config_class)
+            if not re.search(rf"\.{f.name}\b|setting\([\"']{f.name}[\"']", code)]
+
+
+@pytest.mark.parametrize("module", [grid, car2d, mir, jigsaws, driving], ids=lambda m: m.__name__.split(".")[-2])
+def test_every_recorded_setting_is_read_by_the_code(module):
+    assert unread_fields(module.Config) == []
+
+
+def test_an_unread_setting_is_found():
+    @dataclasses.dataclass
+    class Planted:
+        eps: float = 0.1
+        never_read_anywhere: int = 3
+
+    assert unread_fields(Planted) == ["never_read_anywhere"]

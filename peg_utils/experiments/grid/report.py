@@ -237,7 +237,8 @@ def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ga
         parts.append(f"{n}x{n}: {_cell(with_tv, n, 'peglearn')} vs {_cell(with_tv, n, 'manual')}, difference "
                      f"{d['difference']:+.2f} [{d['ci_lo']:+.2f}, {d['ci_hi']:+.2f}] → **{d['verdict']}**")
     out.append(f"* **PeGLearn vs the user DAG** (paper {peg['peglearn']:.2f} vs {peg['manual']:.2f} at p = 0.2; "
-               f"rule: parity if the paired difference's interval lies inside ±{margin:.2f}). " + "; ".join(parts) + ". The optimal policy reaches "
+               f"rule: parity if the paired difference's interval lies inside ±{margin:.2f}). " + "; ".join(parts)
+               + ". The optimal policy reaches "
                + " / ".join(f"{optimal[n]:.2f}" for n in sizes) + " (mean over layouts).")
     n_grids, n_user = len(graphs), int((graphs["matched"] + graphs["reversed"] + graphs["missing"]).iloc[0])
     counts = graphs["matched"].value_counts().sort_index(ascending=False)
@@ -261,7 +262,8 @@ def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ga
     stars = ", ".join(f"{name(k)} {v if v is not None else f'> {m_max}'}" for k, v in m_star.items())
     out.append(f"* **Demonstrations needed (8x8)**, m* by the rule written before the runs: {stars}; "
                f"m*(PeGLearn) / m*(best IRL) = {ratio_text} (the claim, 'at least "
-               f"{paper.FEWER_DEMOS_THAN_IRL.value} times fewer', needs at most {1 / paper.FEWER_DEMOS_THAN_IRL.value:g} "
+               f"{paper.FEWER_DEMOS_THAN_IRL.value} times fewer', needs at most "
+               f"{1 / paper.FEWER_DEMOS_THAN_IRL.value:g} "
                "over the whole interval). " + _m_curves(m_summary, target))
     main_d = ablation.loc["(a) main"]
     lines = "; ".join(f"{v}: {r['peglearn']:.2f} vs {r['manual']:.2f}, difference {r['difference']:+.2f} "

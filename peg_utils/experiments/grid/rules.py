@@ -158,7 +158,8 @@ def ratio_text(boot: dict) -> str:
     if boot["ratio"] is None:
         return "undefined (neither PeGLearn nor an IRL method reaches the target)"
     lo, hi = boot["ratio_ci"]
-    return (f"{boot['ratio']:g} [{lo:g}, {hi:g}]; bootstrap P(<= {RATIO_BOUND:g}) = {boot['p_ratio_at_most_bound']:.2f}, "
+    return (f"{boot['ratio']:g} [{lo:g}, {hi:g}]; bootstrap P(<= {RATIO_BOUND:g}) = "
+            f"{boot['p_ratio_at_most_bound']:.2f}, "
             f"P(<= 1) = {boot['p_ratio_at_most_1']:.2f}, undefined in {boot['p_undefined']:.2f}")
 
 
@@ -188,14 +189,16 @@ def metrics_rows(*, cfg, with_tv, no_tv, parity, agree, gap, boot, fits, sweep, 
 
     def success_row(key, s, label, paper_value=None):
         row(key, label, round(float(s["success"]), 4), paper_value,
-            ci95=[round(float(s["ci_lo"]), 4), round(float(s["ci_hi"]), 4)], half_width=round(float(s["half_width"]), 4),
+            ci95=[round(float(s["ci_lo"]), 4), round(float(s["ci_hi"]), 4)],
+            half_width=round(float(s["half_width"]), 4),
             n_layouts=int(s["n_layouts"]), n_seeds=int(s["seeds"]), ci_over=s["ci_over"])
 
     for n in sorted(with_tv["size"].unique()):
         for meth in ge.METHODS + ("goal only",):
             s = with_tv[(with_tv["size"] == n) & (with_tv["method"] == meth)].iloc[0]
             note = (" (paper: one number for all p = 0.2 grids, size not stated)" if meth in peg_paper else
-                    " (control without demonstrations)" if meth == "goal only" else " (IRL discounted with gamma = 0.8)")
+                    " (control without demonstrations)" if meth == "goal only" else
+                    f" (IRL discounted with gamma = {cfg.gamma:g})")
             success_row(f"grid{n}_p0.2_success_{meth.replace(' ', '_')}", s,
                         f"{n}x{n}, p=0.2, {name(meth)}: success, mean over layouts{note}", peg_paper.get(meth))
         for meth in ge.METHODS:
@@ -239,7 +242,8 @@ def metrics_rows(*, cfg, with_tv, no_tv, parity, agree, gap, boot, fits, sweep, 
         "penalty's pull; see grid_irl_not_converged for the flagged ones)", round(float(fits["gap_l1"].max()), 4),
         unit="visits", max_gap_converged=round(float(fits[fits["converged"]]["gap_l1"].max()), 4))
     row("grid_irl_not_converged", "IRL fits whose residual did not reach 1e-4", int((~fits["converged"]).sum()),
-        unit="fits", n=len(fits), flagged=fits[~fits["converged"]][["size", "layout", "m", "method"]].to_dict("records"))
+        unit="fits", n=len(fits),
+        flagged=fits[~fits["converged"]][["size", "layout", "m", "method"]].to_dict("records"))
     for meth in ge.METHODS:
         g = sweep[sweep["method"] == meth].sort_values("p")
         row(f"grid8_success_vs_p_{meth}", f"8x8 layout 0, {name(meth)}: success at p = {list(slips)}",

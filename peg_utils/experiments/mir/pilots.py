@@ -141,7 +141,8 @@ def choice_text(choice: pd.DataFrame, learned: float = 0.05) -> str:
                          f"{chosen!r} was chosen on speed alone ({rows.loc[chosen, 'speedup']:.2f}x today's); the full "
                          "runs show whether it learns.")
         else:
-            lines.append(f"- **{algo}**: {chosen!r}, {rows.loc[chosen, 'speedup']:.2f}x today's speed, mean success over "
+            lines.append(f"- **{algo}**: {chosen!r}, {rows.loc[chosen, 'speedup']:.2f}x today's speed, mean success "
+                         "over "
                          f"the curve {rows.loc[chosen, 'curve_mean']:.3f} against today's "
                          f"{rows.loc[TODAY[algo], 'curve_mean']:.3f} (rule: at most {PILOT_TOL} lower).")
     return "\n".join(lines)

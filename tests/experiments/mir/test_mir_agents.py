@@ -103,6 +103,6 @@ def test_arms_that_never_vary_get_no_interval_and_no_seed_count():
     decisive = mr.decisive_seeds(summary, runs)
     assert pd.isna(decisive.loc["TD3", "seeds_needed"]) and decisive.loc["TD3", "arms_constant"]
     assert decisive.loc["PPO", "seeds_needed"] >= 2 and not decisive.loc["PPO", "arms_constant"]
-    assert "no interval" in mr.results_text(summary.assign(success=0.5, ci_lo=0.0, ci_hi=1.0, half_width=0.5, n_seeds=3),
-                                            comp, pd.DataFrame(), 100)
+    table = summary.assign(success=0.5, ci_lo=0.0, ci_hi=1.0, half_width=0.5, n_seeds=3)
+    assert "no interval" in mr.results_text(table, comp, pd.DataFrame(), 100)
     assert "train further" in mr.decisive_text(decisive, comp)
