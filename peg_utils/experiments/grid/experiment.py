@@ -332,6 +332,26 @@ def m_needed(summary: pd.DataFrame, optimal: float, fraction: float = M_NEEDED_F
     return out
 
 
+def reward_dilution(demos: dict, m_values, method: str = "peglearn") -> pd.DataFrame:
+    """What LfD-STL's reward table does as demonstrations are added, per m (mean over the layouts of
+    ``demos``, a dict layout -> GridDemos): the share of its first m demonstrations that reach the goal,
+    M = max |R|, and, over the cells the optimal policy can reach, the share with a negative reward and
+    their mean reward as a fraction of M (a cell's reward is the mean over all its visits, so failed
+    demonstrations crossing a good path pull it down)."""
+    rows = []
+    for k, d in demos.items():
+        best = optimal_policy(d.env)
+        cells = reachable(d.env, best)
+        for m in m_values:
+            sub = d.first(m)
+            values = lfdstl_rewards(sub, method).values
+            top = float(np.abs(values).max())
+            rows.append({"layout": k, "m": m, "demos reaching the goal": float(sub.success.mean()), "M = max |R|": top,
+                         "reachable cells with R < 0": float((values[cells] < 0).mean()),
+                         "mean R / M on reachable cells": float(values[cells].mean() / top)})
+    return pd.DataFrame(rows).groupby("m").mean(numeric_only=True).drop(columns="layout")
+
+
 def optimal_policy(env) -> np.ndarray:
     """`rl.optimal_policy` of the grid ``env`` (greedy on the reach probability, ties to shorter paths)."""
     return rl.optimal_policy(env.P, env.start, env.goal, env.terminal, env.horizon)

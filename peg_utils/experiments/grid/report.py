@@ -213,7 +213,8 @@ def _per_size(summary: pd.DataFrame, method: str, sizes) -> str:
 
 
 def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, gap, ablation, spacing, sweep,
-               optimal_p, fits, overhead, graphs, runtime, layouts, m_max, m_summary, target, margin) -> str:
+               optimal_p, fits, overhead, graphs, runtime, layouts, m_max, m_summary, target, margin,
+               dilution) -> str:
     """The notebook's closing discussion as Markdown, every number formatted from the results; ``margin``:
     the parity margin of the verdicts (`rules.PARITY_MARGIN`)."""
     peg = paper.value(paper.GRID_SUCCESS)
@@ -264,7 +265,8 @@ def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ga
                f"m*(PeGLearn) / m*(best IRL) = {ratio_text} (the claim, 'at least "
                f"{paper.FEWER_DEMOS_THAN_IRL.value} times fewer', needs at most "
                f"{1 / paper.FEWER_DEMOS_THAN_IRL.value:g} "
-               "over the whole interval). " + _m_curves(m_summary, target))
+               "over the whole interval). " + _m_curves(m_summary, target) + " "
+               + _dilution_text(dilution, m_summary))
     main_d = ablation.loc["(a) main"]
     lines = "; ".join(f"{v}: {r['peglearn']:.2f} vs {r['manual']:.2f}, difference {r['difference']:+.2f} "
                       f"[{r['ci_lo']:+.2f}, {r['ci_hi']:+.2f}]" for v, r in ablation.iterrows())
@@ -334,6 +336,25 @@ def _agreement_verdict(gap: pd.DataFrame, margin: float) -> str:
                "on some size they differ beyond the margin")
     return (f"Their agreement minus the seed-to-seed one (paired by layout; parity within ±{margin:.2f}): "
             + "; ".join(parts) + f": {reading}.")
+
+
+def _dilution_text(dilution: pd.DataFrame, m_summary: pd.DataFrame) -> str:
+    """The reward table's drift with m (`experiment.reward_dilution`), first m against last."""
+    a, b = dilution.iloc[0], dilution.iloc[-1]
+    ma, mb = dilution.index[0], dilution.index[-1]
+    return (f"From m = {ma} to {mb} the share of the demonstrations that reach the goal goes from "
+            f"{a['demos reaching the goal']:.2f} to {b['demos reaching the goal']:.2f}; on the optimally reachable "
+            f"cells the share with a negative PeGLearn reward goes from {a['reachable cells with R < 0']:.2f} to "
+            f"{b['reachable cells with R < 0']:.2f} and their mean reward from "
+            f"{a['mean R / M on reachable cells']:.3f} to {b['mean R / M on reachable cells']:.3f} of M, while M goes "
+            f"from {a['M = max |R|']:.2f} to "
+            f"{b['M = max |R|']:.2f}: each cell's reward is the mean over all its visits, so more failed "
+            "demonstrations crossing the good routes dilute them, while the goal's terminal value M / (1 − γ) "
+            "stays. Over the same m, success goes from "
+            + "; ".join(f"{name(meth)} {g.loc[ma, 'success']:.2f} to {g.loc[mb, 'success']:.2f}"
+                        for meth, g in ((meth, m_summary[m_summary["method"] == meth].set_index("m"))
+                                        for meth in ("peglearn", "manual", "maxent", "mce")))
+            + " (IRL's rewards do not average demonstration scores).")
 
 
 def _m_curves(m_summary: pd.DataFrame, target: float) -> str:
