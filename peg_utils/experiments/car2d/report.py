@@ -242,7 +242,8 @@ def metrics_rows(cmp: dict, matches_user: bool, contrast: dict, controls: pd.Dat
          "label": "2D car: learned edges between specs the paper's DAG leaves unordered",
          "paper": 0, "reproduced": cmp["extra"], "unit": "edges"},
         {"key": "car2d_dag_matches_user_dag", "label": "2D car: the learned DAG orders the specs as the user DAG "
-         "(1 = yes; the paper's does not)", "paper": 0, "reproduced": int(matches_user), "unit": "0/1"},
+         "(1 = yes; context: the paper's DAG does not, and the user DAG's place for phi4 is our guess)", "paper": None,
+         "reproduced": int(matches_user), "unit": "0/1"},
     ] + [
         {"key": f"car2d_reward_goal_minus_obstacle_{k}",
          "label": f"2D car, {LABELS[k]} reward (seed 0): mean at the goal minus mean in the parked car's d_obs < 3 "
