@@ -185,7 +185,6 @@ PENDING_RERUN: dict[str, dict[str, str]] = {
         "reward inference < 30 s": "paper value (the same table)",
         "3e6 PPO steps per agent (~30 h each)": "paper values (steps: the paper budget's Config)",
         "runs the paper's 3e6 steps": "paper value (the paper budget's Config)",
-        "(about 40 minutes)": "result typed by hand: the pilots' run time, printed by no cell",
     },
 }
 
