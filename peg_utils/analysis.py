@@ -49,7 +49,7 @@ class EdgeBootstrap:
 
 
 def bootstrap_edges(Z, eps: float = 0.0, n_resamples: int = 1000, seed=0, clusters=None,
-                    specs=None, progress: bool | None = None) -> EdgeBootstrap:
+                    specs=None, progress: bool | None = None, check_scales: bool = True) -> EdgeBootstrap:
     """Learn the graph on ``n_resamples`` bootstrap resamples of the rows (demonstrations) of Z.
 
     Vectorised and identical to `learn_graph` on each resample (up to float rounding, far inside
@@ -74,12 +74,14 @@ def bootstrap_edges(Z, eps: float = 0.0, n_resamples: int = 1000, seed=0, cluste
         Spec names, as for `learn_graph`.
     progress : bool, optional
         Show a progress bar over the blocks; default: when there is more than one block.
+    check_scales : bool, default True
+        Warn on columns in different units, as `learn_graph` does (off for a caller that has warned).
 
     Returns
     -------
     EdgeBootstrap
     """
-    graph = learn_graph(Z, eps, specs)  # validates Z, eps and specs
+    graph = learn_graph(Z, eps, specs, check_scales=check_scales)  # validates Z, eps and specs
     arr = np.asarray(getattr(Z, "to_numpy", lambda: Z)(), dtype=float)
     m, n = arr.shape
     if not isinstance(n_resamples, int | np.integer) or n_resamples < 1:

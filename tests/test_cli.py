@@ -244,6 +244,13 @@ def test_units_and_saturation_are_warned_about(tmp_path, capsys):
         assert "warning" not in run_cli([write(tmp_path, robustness), *args], capsys)[2]
 
 
+def test_the_units_warning_is_printed_once_with_the_bootstrap_too(tmp_path, capsys, recwarn):
+    metres_km = "dist_cm,time_s\n100,0.1\n50,0.2\n80,0.1\n"
+    _, _, err = run_cli([write(tmp_path, metres_km), "--eps", "0.5", "--bootstrap", "20"], capsys)
+    assert err.count("in magnitude") == 1
+    assert not [w for w in recwarn if "in magnitude" in str(w.message)]  # no second, Python-level copy
+
+
 def test_constant_column_cannot_be_scaled_by_its_spread(tmp_path, capsys):
     code, _, err = run_cli([write(tmp_path, "a,b\n1,3\n1,4\n"), "--normalize", "tanh", "--scale", "std"], capsys)
     assert code == 2 and "['a'] are constant" in err

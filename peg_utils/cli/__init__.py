@@ -126,7 +126,8 @@ def main(argv: list[str] | None = None) -> int:
         scale = parse_scale(args.scale, specs, raw, args.normalize)
         Z = normalize(raw, args.normalize, [scale[s] for s in specs] if isinstance(scale, dict) else scale)
         graph = learn_graph(Z, args.eps, specs, check_scales=False)  # scale_warnings reports it, once
-        boot = bootstrap_edges(Z, args.eps, args.bootstrap, seed, read.clusters, specs) if args.bootstrap else None
+        boot = (bootstrap_edges(Z, args.eps, args.bootstrap, seed, read.clusters, specs, check_scales=False)
+                if args.bootstrap else None)  # scale_warnings reports it, once
         net = net_differences(Z, boot, read.clusters) if boot else None
         ranking = rank(ids, demo_scores(Z, graph.weights)) if args.rank else None
         intervals = rank_intervals(Z, boot.present) if boot and ranking else None
