@@ -23,7 +23,7 @@ COLORS = {f"{algo}_{reward}": METHOD_COLORS[name] for algo in ("PPO", "TD3")
           for reward, name in (("expert", "expert"), ("peglearn", "PeGLearn"))}
 LINESTYLES = {agent: "-" if agent.startswith("PPO") else "--" for agent in COLORS}
 #: What each row verdict means, in the notebook's words.
-READING = {"consistent": "consistent with the paper (inside an informative interval)",
+READING = {"consistent": "inside our interval, which is narrow enough to tell (consistent)",
            "inconclusive": "inside our interval, but the interval is too wide to tell (inconclusive)",
            "differs": "outside our interval (differs)"}
 #: Budget rule, fixed before the runs: a curve has reached its plateau when the mean success of its last
@@ -70,6 +70,27 @@ def comparisons(summary: pd.DataFrame) -> pd.DataFrame:
                      "paper_diff_inside_ours": None if constant else bool(ci[0] <= paper <= ci[1]),
                      "no_interval": constant})
     return pd.DataFrame(rows).set_index("algo")
+
+
+def moved_text(moved: pd.DataFrame, steps_now: dict) -> str:
+    """Per agent, whether the previous single-seed value lies inside today's interval (``moved``: the
+    notebook's before/now table; ``steps_now``: today's training steps per agent). The expert reward is the
+    same in both versions, so an expert agent that moved did so through its training budget or settings."""
+    lines = []
+    for agent, row in moved.iterrows():
+        lo, hi = (float(v) for v in row["now 95% interval"].strip("[]").split(","))
+        before, now = float(row["before (1 seed)"]), float(row["now (mean)"])
+        inside = lo <= before <= hi
+        text = (f"- **{LABELS[agent]}**: {before:.2f} before (1 seed, {int(row['before steps']):,} steps), "
+                f"{now:.2f} [{lo:.2f}, {hi:.2f}] now ({steps_now[agent]:,} steps): "
+                + ("inside today's interval." if inside else "outside today's interval"))
+        if not inside and agent.endswith("_expert"):
+            text += (" — the expert reward did not change, so this move comes from the training budget "
+                     f"({int(row['before steps']):,} then, {steps_now[agent]:,} now) or the training settings.")
+        elif not inside:
+            text += ": the budget, the settings and the reward rule all changed, so this says it moved, not why."
+        lines.append(text)
+    return "\n".join(lines)
 
 
 def budget_verdicts(curves: dict) -> pd.DataFrame:

@@ -106,3 +106,14 @@ def test_arms_that_never_vary_get_no_interval_and_no_seed_count():
     table = summary.assign(success=0.5, ci_lo=0.0, ci_hi=1.0, half_width=0.5, n_seeds=3)
     assert "no interval" in mr.results_text(table, comp, pd.DataFrame(), 100)
     assert "train further" in mr.decisive_text(decisive, comp)
+
+
+def test_moved_text_blames_budget_or_settings_only_for_an_expert_agent_that_moved():
+    moved = pd.DataFrame({"before (1 seed)": [0.72, 0.75, 0.91], "before steps": [800_000, 300_000, 300_000],
+                          "now (mean)": [0.758, 0.02, 0.194],
+                          "now 95% interval": ["[0.71, 0.80]", "[0.00, 0.05]", "[0.00, 0.59]"]},
+                         index=["PPO_expert", "TD3_expert", "TD3_peglearn"])
+    lines = mr.moved_text(moved, {"PPO_expert": 800_000, "TD3_expert": 150_000, "TD3_peglearn": 150_000}).splitlines()
+    assert "inside today's interval" in lines[0] and "budget" not in lines[0]
+    assert "outside" in lines[1] and "expert reward did not change" in lines[1] and "300,000 then" in lines[1]
+    assert "outside" in lines[2] and "not why" in lines[2]
