@@ -91,6 +91,8 @@ ALLOWED: dict[str, dict[str, str]] = {
         "actually paid at every step": DESCRIBES,
     },
     "03_mir_navigation.ipynb": {
+        "3e6 PPO steps per agent": "the paper's training budget, `mir.experiment.CONFIGS['paper']` (a setting)",
+        "runs the paper's 3e6 steps": "the paper's training budget, `mir.experiment.CONFIGS['paper']` (a setting)",
         "5.7 m × 7.7 m room": "robo-gym's room (the env's design)",
         "16": "the 16 lidar beams the agent observes (robo-gym's observation)",
         "(20-D)": "the observation's size (design)",
@@ -178,14 +180,6 @@ ALLOWED: dict[str, dict[str, str]] = {
 #: edit: reword a result so that a cell generates it, or move a design constant to ALLOWED with its reason.
 #: The test fails once a pending phrase holds nothing that fails, so this list cannot go stale.
 PENDING_RERUN: dict[str, dict[str, str]] = {
-    "03_mir_navigation.ipynb": {
-        "PPO 0.81 (expert) vs **0.79** (PeGLearn); D4PG 0.93 vs **0.90**": "paper values: the re-run's paper table",
-        "+0.29 (PPO) and +0.40 (D4PG)": "paper values (the same table)",
-        "(+0.29\nfor PPO, +0.40 for D4PG)": "paper values (the same table)",
-        "reward inference < 30 s": "paper value (the same table)",
-        "3e6 PPO steps per agent (~30 h each)": "paper values (steps: the paper budget's Config)",
-        "runs the paper's 3e6 steps": "paper value (the paper budget's Config)",
-    },
 }
 
 
