@@ -13,9 +13,6 @@ Two checks on the committed notebooks, each able to fail (see the planted tests 
   on, higher / lower / better / worse than, ...) must sit in a sentence that a cell generated (the same
   sentence appears in the outputs) or inside a phrase of `ALLOWED` whose truth is a design statement.
 
-`PENDING_RERUN` holds what fails today in notebooks 01-03, which are being re-run and must not be edited
-now; the test fails as soon as a pending item passes, so the list cannot go stale.
-
 What is not a number as data is left out by the tokenizer, not by the allow-list (`NOT_DATA`,
 `list_markers`): code in backticks, file names and paths, URLs, references (Sec. 4.1, sections 6 and 7,
 App. 2, Alg. 1, eq. 2, Fig. 3b, notebook 02), a heading's section number (## 4.), an ordered list's item
@@ -176,13 +173,6 @@ ALLOWED: dict[str, dict[str, str]] = {
     },
 }
 
-#: Items failing today in notebooks 01-03, whose markdown is not edited while they are re-run. At their next
-#: edit: reword a result so that a cell generates it, or move a design constant to ALLOWED with its reason.
-#: The test fails once a pending phrase holds nothing that fails, so this list cannot go stale.
-PENDING_RERUN: dict[str, dict[str, str]] = {
-}
-
-
 # ----------------------------------------------------------------------------------------------------------
 # Reading a notebook
 
@@ -325,7 +315,7 @@ class Item:
     text: str       # the number or the finding word as typed
     context: str
     ok: bool        # found in the outputs (a number) or in a generated sentence (a finding)
-    phrase: str | None = None  # the ALLOWED or PENDING_RERUN phrase it lies in
+    phrase: str | None = None  # the ALLOWED phrase it lies in
 
     def __str__(self):
         return f"cell {self.cell}, {self.kind} {self.text!r}: …{' '.join(self.context.split())}…"
@@ -361,12 +351,10 @@ def items(cells, phrases=()) -> list[Item]:
     return found
 
 
-def check(name: str, cells) -> tuple[list[Item], list[Item]]:
-    """(failing items, pending items that fail as expected) of one notebook."""
-    allowed, pending = ALLOWED.get(name, {}), PENDING_RERUN.get(name, {})
-    found = items(cells, [*allowed, *pending])
-    failing = [i for i in found if not i.ok and i.phrase not in allowed]
-    return [i for i in failing if i.phrase not in pending], [i for i in failing if i.phrase in pending]
+def check(name: str, cells) -> list[Item]:
+    """The failing items of one notebook: typed, not in its outputs, not in an ALLOWED phrase."""
+    allowed = ALLOWED.get(name, {})
+    return [i for i in items(cells, list(allowed)) if not i.ok and i.phrase not in allowed]
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -374,27 +362,21 @@ def check(name: str, cells) -> tuple[list[Item], list[Item]]:
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_markdown_numbers_and_findings_come_from_the_outputs(path):
-    """A number or a finding typed in markdown is an output of this notebook, a listed design statement, or
-    (notebooks 01-03 only) a listed pending item that still fails."""
-    failing, expected = check(path.name, _load(path))
+    """A number or a finding typed in markdown is an output of this notebook or a listed design statement."""
+    failing = check(path.name, _load(path))
     assert [str(i) for i in failing] == [], (
         "typed in markdown, yet no output of the notebook holds the number or generated the sentence: reword it "
         "so that a cell prints it, or list a design statement in ALLOWED with its reason")
-    used = {i.phrase for i in expected}
-    stale = [p for p in PENDING_RERUN.get(path.name, {}) if p not in used]
-    assert stale == [], f"PENDING_RERUN entries of {path.name} that no longer fail (remove them): {stale}"
 
 
 def test_allow_lists_name_notebooks_and_phrases_that_exist():
-    """Every ALLOWED and PENDING_RERUN phrase occurs in its notebook's markdown around a number or a finding
-    word (a reworded cell leaves no dead entry), and only notebooks 01-03 have pending items."""
+    """Every ALLOWED phrase occurs in its notebook's markdown around a number or a finding word (a reworded
+    cell leaves no dead entry)."""
     names = {p.name: p for p in NOTEBOOKS}
-    assert set(ALLOWED) | set(PENDING_RERUN) <= set(names)
-    assert set(PENDING_RERUN) <= {"01_gridworld.ipynb", "02_car2d.ipynb", "03_mir_navigation.ipynb"}
-    for table in (ALLOWED, PENDING_RERUN):
-        for name, phrases in table.items():
-            used = {i.phrase for i in items(_load(names[name]), list(phrases))}
-            assert [p for p in phrases if p not in used] == [], f"{name}: phrases that cover nothing"
+    assert set(ALLOWED) <= set(names)
+    for name, phrases in ALLOWED.items():
+        used = {i.phrase for i in items(_load(names[name]), list(phrases))}
+        assert [p for p in phrases if p not in used] == [], f"{name}: phrases that cover nothing"
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -452,7 +434,7 @@ def test_a_stale_number_planted_in_markdown_is_caught():
     reports exactly that number."""
     name = "05_jigsaws.ipynb"
     assert Decimal(41) not in frozenset().union(*(v for t in output_texts(_load(_path(name))) for *_, v in numbers(t)))
-    failing, _ = check(name, _planted(name, "8-39 trials", "8-41 trials"))
+    failing = check(name, _planted(name, "8-39 trials", "8-41 trials"))
     assert [(i.cell, i.kind, i.text) for i in failing] == [(17, "number", "41")]
 
 
@@ -461,9 +443,9 @@ def test_a_finding_sentence_planted_in_markdown_is_caught():
     printed, copied into markdown, passes."""
     name = "04_driving_survey.ipynb"
     planted = _planted(name, "shows little.", "shows little (PH is never higher than KH).")
-    assert [(i.kind, i.text) for i in check(name, planted)[0]] == [("finding", "never"), ("finding", "higher than")]
+    assert [(i.kind, i.text) for i in check(name, planted)] == [("finding", "never"), ("finding", "higher than")]
     planted = _planted(name, "validates every field", "validates every field and always")
-    assert [(i.kind, i.text) for i in check(name, planted)[0]] == [("finding", "always")]
+    assert [(i.kind, i.text) for i in check(name, planted)] == [("finding", "always")]
     printed = next(line for t in output_texts(_load(_path(name))) for line in t.splitlines() if FINDING.search(line))
     planted = _planted(name, "## 8. Paper vs reproduced\n", f"## 8. Paper vs reproduced\n\n{printed}\n")
-    assert check(name, planted)[0] == []
+    assert check(name, planted) == []
