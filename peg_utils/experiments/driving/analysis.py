@@ -66,6 +66,15 @@ def config(budget: str | None = None) -> Config:
     return select_config(CONFIGS, budget)
 
 
+def decisions(cfg: Config, survey_csv: str | None = None, attention: str | None = None) -> dict:
+    """The seeds, thresholds and inputs notebook 04's results rest on, for metrics.json."""
+    from .montecarlo import ALPHA  # montecarlo builds on this module
+
+    return {"seeds": {"study": cfg.seed_study, "random_orderings": cfg.seed_random, "montecarlo": cfg.montecarlo_seed},
+            "thresholds": {"eps": cfg.eps, "alpha": ALPHA, "k_clusters": cfg.k_clusters},
+            "inputs": {"survey_csv": survey_csv, "attention": attention}}
+
+
 def peglearn_levels(graph) -> np.ndarray:
     """PeGLearn priority levels: the eq. 2 weights (in [1, n] = [1, 3], roots 3).
 

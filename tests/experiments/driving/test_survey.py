@@ -360,3 +360,15 @@ def test_repeated_measures_sees_agent_within_participants():
     assert out["df"] == (2, 290) and out["p_agent"] < 0.001
     flat = mc.paper_design_scores(np.random.default_rng(1), means=dict.fromkeys(sa.AGENTS, 0.6))  # no agent effect
     assert mc.repeated_measures_agent_test(flat)["p_agent"] > 0.01
+
+
+def test_decisions_record_the_seeds_and_thresholds_of_the_config():
+    from peg_utils.experiments.driving import analysis as sa
+    from peg_utils.experiments.driving import montecarlo as mc
+
+    cfg = sa.config("fast")
+    d = sa.decisions(cfg, "study.csv", "Blue")
+    assert d["seeds"] == {"study": cfg.seed_study, "random_orderings": cfg.seed_random,
+                          "montecarlo": cfg.montecarlo_seed}
+    assert d["thresholds"] == {"eps": cfg.eps, "alpha": mc.ALPHA, "k_clusters": cfg.k_clusters}
+    assert d["inputs"] == {"survey_csv": "study.csv", "attention": "Blue"}
