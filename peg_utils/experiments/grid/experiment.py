@@ -323,12 +323,23 @@ def paired_difference(df: pd.DataFrame, a: str, b: str, by=("size",)) -> pd.Data
     return pd.DataFrame(out)
 
 
+def first_m_reaching(means, target, m_values, beyond: int) -> np.ndarray:
+    """The rule behind m*, vectorised: per leading index of ``means`` (last axis: ``m_values`` in increasing
+    order), the first m whose mean success reaches ``target`` (broadcast against the leading axes), and
+    ``beyond`` where none does. "Reaches" allows 1e-12 of float rounding, so a mean computed in another
+    order than the target's still reaches it when equal."""
+    means, m_values = np.asarray(means, dtype=float), np.asarray(m_values)
+    hit = means >= np.asarray(target, dtype=float)[..., None] - 1e-12
+    return np.where(hit.any(-1), m_values[np.argmax(hit, axis=-1)], beyond)
+
+
 def m_needed(summary: pd.DataFrame, optimal: float, fraction: float = M_NEEDED_FRACTION) -> dict:
     """m*(method): the smallest m whose mean success reaches ``fraction * optimal`` (None if none does)."""
     out = {}
     for method, g in summary.groupby("method", sort=False):
-        hit = g[g["success"] >= fraction * optimal]["m"]
-        out[method] = int(hit.min()) if len(hit) else None
+        g = g.sort_values("m")
+        star = int(first_m_reaching(g["success"], fraction * optimal, g["m"], beyond=0))
+        out[method] = star or None
     return out
 
 

@@ -96,10 +96,8 @@ def agreement_gap(agree: pd.DataFrame) -> pd.DataFrame:
 
 
 def _m_star(means: np.ndarray, target: np.ndarray, m_values: np.ndarray) -> np.ndarray:
-    """m* per leading index: the first m (last axis) whose mean reaches ``target``; censored when none does."""
-    hit = means >= target[..., None] - 1e-12
-    censored = CENSORED_FACTOR * m_values.max()
-    return np.where(hit.any(-1), m_values[np.argmax(hit, axis=-1)], censored)
+    """`experiment.first_m_reaching`, censored at `CENSORED_FACTOR` x the largest m."""
+    return ge.first_m_reaching(means, target, m_values, beyond=CENSORED_FACTOR * m_values.max())
 
 
 def m_star_bootstrap(m_runs: pd.DataFrame, optimal: dict, methods=ge.METHODS, resamples: int = RESAMPLES,
