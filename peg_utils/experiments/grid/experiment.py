@@ -324,10 +324,8 @@ def paired_difference(df: pd.DataFrame, a: str, b: str, by=("size",)) -> pd.Data
 
 
 def first_m_reaching(means, target, m_values, beyond: int) -> np.ndarray:
-    """The rule behind m*, vectorised: per leading index of ``means`` (last axis: ``m_values`` in increasing
-    order), the first m whose mean success reaches ``target`` (broadcast against the leading axes), and
-    ``beyond`` where none does. "Reaches" allows 1e-12 of float rounding, so a mean computed in another
-    order than the target's still reaches it when equal."""
+    """The m* rule, vectorised: per leading index of ``means`` (last axis: increasing ``m_values``), the first
+    m whose mean reaches ``target`` (to 1e-12 of float rounding), else ``beyond``."""
     means, m_values = np.asarray(means, dtype=float), np.asarray(m_values)
     hit = means >= np.asarray(target, dtype=float)[..., None] - 1e-12
     return np.where(hit.any(-1), m_values[np.argmax(hit, axis=-1)], beyond)
@@ -341,26 +339,6 @@ def m_needed(summary: pd.DataFrame, optimal: float, fraction: float = M_NEEDED_F
         star = int(first_m_reaching(g["success"], fraction * optimal, g["m"], beyond=0))
         out[method] = star or None
     return out
-
-
-def reward_dilution(demos: dict, m_values, method: str = "peglearn") -> pd.DataFrame:
-    """What LfD-STL's reward table does as demonstrations are added, per m (mean over the layouts of
-    ``demos``, a dict layout -> GridDemos): the share of its first m demonstrations that reach the goal,
-    M = max |R|, and, over the cells the optimal policy can reach, the share with a negative reward and
-    their mean reward as a fraction of M (a cell's reward is the mean over all its visits, so failed
-    demonstrations crossing a good path pull it down)."""
-    rows = []
-    for k, d in demos.items():
-        best = optimal_policy(d.env)
-        cells = reachable(d.env, best)
-        for m in m_values:
-            sub = d.first(m)
-            values = lfdstl_rewards(sub, method).values
-            top = float(np.abs(values).max())
-            rows.append({"layout": k, "m": m, "demos reaching the goal": float(sub.success.mean()), "M = max |R|": top,
-                         "reachable cells with R < 0": float((values[cells] < 0).mean()),
-                         "mean R / M on reachable cells": float(values[cells].mean() / top)})
-    return pd.DataFrame(rows).groupby("m").mean(numeric_only=True).drop(columns="layout")
 
 
 def optimal_policy(env) -> np.ndarray:

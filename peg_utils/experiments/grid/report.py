@@ -8,6 +8,8 @@ import pandas as pd
 from peg_utils import paper
 from peg_utils.plotting import METHOD_COLORS
 
+from . import experiment as ge
+
 #: Display name, colour (the package's method colours) and line style of every method and control.
 STYLE = {
     "peglearn": ("PeGLearn DAG", METHOD_COLORS["PeGLearn"], "-"),
@@ -338,8 +340,26 @@ def _agreement_verdict(gap: pd.DataFrame, margin: float) -> str:
             + "; ".join(parts) + f": {reading}.")
 
 
+def reward_dilution(demos: dict, m_values, method: str = "peglearn") -> pd.DataFrame:
+    """LfD-STL's reward table per m, mean over the layouts of ``demos`` (layout -> GridDemos): the share of
+    the first m demonstrations reaching the goal, M = max |R|, and on the optimally reachable cells the share
+    with R < 0 and their mean R / M (a cell's reward averages all its visits, failed ones included)."""
+    rows = []
+    for k, d in demos.items():
+        best = ge.optimal_policy(d.env)
+        cells = ge.reachable(d.env, best)
+        for m in m_values:
+            sub = d.first(m)
+            values = ge.lfdstl_rewards(sub, method).values
+            top = float(np.abs(values).max())
+            rows.append({"layout": k, "m": m, "demos reaching the goal": float(sub.success.mean()), "M = max |R|": top,
+                         "reachable cells with R < 0": float((values[cells] < 0).mean()),
+                         "mean R / M on reachable cells": float(values[cells].mean() / top)})
+    return pd.DataFrame(rows).groupby("m").mean(numeric_only=True).drop(columns="layout")
+
+
 def _dilution_text(dilution: pd.DataFrame, m_summary: pd.DataFrame) -> str:
-    """The reward table's drift with m (`experiment.reward_dilution`), first m against last."""
+    """The reward table's drift with m (`reward_dilution`), first m against last."""
     a, b = dilution.iloc[0], dilution.iloc[-1]
     ma, mb = dilution.index[0], dilution.index[-1]
     return (f"From m = {ma} to {mb} the share of the demonstrations that reach the goal goes from "
