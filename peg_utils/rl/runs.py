@@ -137,14 +137,29 @@ def imported_modules(module: str) -> list[str]:
 
 
 def code_hash(module: str) -> str:
-    """sha256 of the sources of `imported_modules` of ``module``: the code that can change what a job
-    computes (an edit elsewhere in the package leaves it alone)."""
+    """sha256 of the code of `imported_modules` of ``module``: what can change what a job computes. An
+    edit elsewhere in the package leaves it alone, and so does an edit to a comment, a docstring or
+    the layout (`code_fingerprint`), so a wording fix does not invalidate saved runs."""
     import hashlib
 
     digest = hashlib.sha256()
     for name in imported_modules(module):
-        digest.update(name.encode() + b"\0" + _module_file(name).read_bytes())
+        digest.update(name.encode() + b"\0" + code_fingerprint(_module_file(name).read_bytes()))
     return digest.hexdigest()
+
+
+def code_fingerprint(source: bytes) -> bytes:
+    """The syntax tree of ``source`` without its docstrings, as text (`ast.dump`: no comments, no
+    line numbers): equal for two sources that differ only in comments, docstrings or layout."""
+    import ast
+
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef):
+            first = node.body[0].value if node.body and isinstance(node.body[0], ast.Expr) else None
+            if isinstance(first, ast.Constant) and isinstance(first.value, str):
+                node.body = node.body[1:] or [ast.Pass()]
+    return ast.dump(tree).encode()
 
 
 def job_key(fn: Callable, item, code: str) -> str:

@@ -211,3 +211,16 @@ def test_the_code_hash_follows_the_imports():
     assert code_hash("peg_utils.stats") == code_hash("peg_utils.stats")
     assert code_hash("peg_utils.experiments.mir.agents") != code_hash("peg_utils.experiments.car2d.policies")
     assert code_hash("peg_utils.stats") != code_hash("peg_utils.peglearn")
+
+
+def test_the_code_fingerprint_ignores_comments_docstrings_and_layout_but_not_code():
+    from peg_utils.rl.runs import code_fingerprint
+
+    source = b'"""A module."""\n\ndef f(x):\n    """Twice x."""\n    return 2 * x  # doubled\n'
+    reworded = b'"""The module, reworded."""\n\n\ndef f(x):\n    # a comment\n    return 2 * x\n'
+    only_doc = b'def f(x):\n    """Only a docstring."""\n'
+    assert code_fingerprint(source) == code_fingerprint(reworded)
+    assert code_fingerprint(source) != code_fingerprint(source.replace(b"2 * x", b"3 * x"))
+    assert code_fingerprint(source) != code_fingerprint(source.replace(b"def f(x)", b"def f(y)"))
+    assert code_fingerprint(only_doc) == code_fingerprint(b"def f(x):\n    pass\n")
+    assert code_fingerprint(b'x = "a string that is data"\n') != code_fingerprint(b'x = "other data"\n')
