@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import networkx as nx
 import numpy as np
 
+from .score_input import as_score_matrix, as_vector, check_eps, check_specs
+
 #: Threshold comparisons are ``difference >= eps - TOL`` so that a difference equal to eps on
 #: paper (e.g. Likert means 2.8 - 2.7 against eps = 0.1) is kept despite float rounding.
 TOL = 1e-9
@@ -27,72 +29,14 @@ WORK_BYTES = 256 * 2**20
 UNIT_RATIO = 5.0
 
 
-def _check_eps(eps) -> float:
-    try:
-        eps = float(eps)
-    except (TypeError, ValueError):
-        raise ValueError(f"eps must be a number, got {eps!r}") from None
-    if not np.isfinite(eps) or eps < 0:
-        raise ValueError(f"eps must be finite and >= 0, got {eps}")
-    return eps
-
-
-def _as_score_matrix(Z, specs=None) -> tuple[np.ndarray, tuple[str, ...]]:
-    """Validate Z (array-like or DataFrame) and return it as float (m, n) with the spec names."""
-    columns = getattr(Z, "columns", None)
-    if columns is not None and specs is None:
-        specs = [str(c) for c in columns]
-    if isinstance(Z, np.ma.MaskedArray):
-        if np.ma.getmaskarray(Z).any():
-            raise ValueError("scores are a masked array with masked cells: PeGLearn needs every score; "
-                             "drop or fill those rows first (np.ma.compress_rows, Z.filled(value))")
-        Z = Z.data
-    values = getattr(Z, "to_numpy", None)
-    try:
-        arr = np.asarray(values() if callable(values) else Z, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"scores must be numeric (an (m, n) array of numbers): {exc}") from None
-    if arr.ndim != 2:
-        raise ValueError(f"scores must be 2-D (m demonstrations x n specifications), got shape {arr.shape}")
-    if arr.shape[0] == 0 or arr.shape[1] == 0:
-        raise ValueError(f"scores are empty: shape {arr.shape}")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        r, c = np.argwhere(bad)[0]
-        raise ValueError(f"scores contain NaN or inf ({int(bad.sum())} cells), first at row {r}, column {c}")
-    return arr, _check_specs(specs, arr.shape[1])
-
-
-def _check_specs(specs, n: int) -> tuple[str, ...]:
-    if specs is None:
-        return tuple(f"phi{i + 1}" for i in range(n))
-    specs = tuple(str(s) for s in specs)
-    if len(specs) != n:
-        raise ValueError(f"specs has {len(specs)} names but the scores have {n} columns")
-    if len(set(specs)) != n:
-        dup = sorted({s for s in specs if specs.count(s) > 1})
-        raise ValueError(f"specs must be unique, duplicated: {dup}")
-    return specs
-
-
 def local_graph(scores, eps: float = 0.0) -> np.ndarray:
     """Local performance graph of one demonstration's scores (n,) (Alg. 1): (n, n), with
     ``G[i, j] = scores[i] - scores[j]`` where that is > 0 and >= eps, 0 elsewhere.
 
     Raises ValueError if scores is not 1-D, empty, non-numeric or not finite, or eps is invalid.
     """
-    arr, _ = _as_score_matrix(np.atleast_2d(_as_vector(scores)))
-    return _local_graphs(arr, _check_eps(eps))[0]
-
-
-def _as_vector(scores) -> np.ndarray:
-    try:
-        row = np.asarray(scores, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"scores must be numeric, got {scores!r}") from None
-    if row.ndim != 1:
-        raise ValueError(f"scores of one demonstration must be 1-D (n,), got shape {row.shape}")
-    return row
+    arr, _ = as_score_matrix(np.atleast_2d(as_vector(scores)))
+    return _local_graphs(arr, check_eps(eps))[0]
 
 
 def _local_graphs(Z: np.ndarray, eps: float) -> np.ndarray:
@@ -146,7 +90,7 @@ def reduce_graph(mean_graph: np.ndarray, eps: float = 0.0) -> np.ndarray:
     Works on a stack of mean graphs (..., n, n) too, e.g. one per bootstrap resample.
     """
     net = np.maximum(0.0, mean_graph - np.swapaxes(mean_graph, -1, -2))
-    net[(net < _check_eps(eps) - TOL) | (net <= TOL)] = 0.0
+    net[(net < check_eps(eps) - TOL) | (net <= TOL)] = 0.0
     return net
 
 
@@ -192,6 +136,8 @@ class PerformanceGraph:
         G', the edge-wise mean of the local graphs (a user's graph is its own mean graph).
     adjacency : ndarray (n, n), read-only
         The reduced DAG; ``adjacency[i, j] > 0`` is an edge i -> j.
+    score_range : (min, max) of the scores the graph was learned on, or None (a user's graph). It
+        lets `scores` refuse raw scores for a graph learned on normalised ones.
 
     Two graphs are equal when specs, eps and both matrices are equal.
     """
@@ -200,6 +146,7 @@ class PerformanceGraph:
     eps: float
     mean_graph: np.ndarray
     adjacency: np.ndarray
+    score_range: tuple[float, float] | None = None
 
     def __post_init__(self):
         for name in ("mean_graph", "adjacency"):
@@ -231,8 +178,8 @@ class PerformanceGraph:
             positive or is below eps (Alg. 2 would drop it, so the graph could not be saved and
             loaded back), or the edges form a cycle.
         """
-        eps = _check_eps(eps)
-        names = _check_specs(specs, len(specs))
+        eps = check_eps(eps)
+        names = check_specs(specs, len(specs))
         index = {s: i for i, s in enumerate(names)}
         A = np.zeros((len(names), len(names)))
         for edge in edges:
@@ -273,10 +220,11 @@ class PerformanceGraph:
         graph.add_weighted_edges_from(self.edges())
         return graph
 
-    def scores(self, Z):
+    def scores(self, Z, check_range: bool = True):
         """Demonstration scores ``r = Z w`` (Sec. 3.1): an ndarray (m,), or for a DataFrame a Series
         named "score" indexed by its rows (the demonstrations' ids), its columns matched to the specs
-        by name in any order. Refuses NaN/inf, and columns that are not the specs.
+        by name in any order. Refuses NaN/inf, columns that are not the specs and, with ``check_range``,
+        scores outside [-1, 1] for a graph learned on scores inside it (raw scores for normalised ones).
         """
         columns = getattr(Z, "columns", None)
         if columns is not None:
@@ -285,9 +233,13 @@ class PerformanceGraph:
                 missing, extra = sorted(set(self.specs) - set(names)), sorted(set(names) - set(self.specs))
                 raise ValueError(f"Z's columns are not the graph's specs: missing {missing}, unknown {extra}")
             Z = Z[[columns[names.index(s)] for s in self.specs]]
-        arr, _ = _as_score_matrix(Z)
+        arr, _ = as_score_matrix(Z)
         if arr.shape[1] != len(self.specs):
             raise ValueError(f"Z has {arr.shape[1]} columns but the graph has {len(self.specs)} specs")
+        if check_range and self.score_range and max(map(abs, self.score_range)) <= 1 < np.abs(arr).max():
+            raise ValueError(f"the graph was learned on scores in [-1, 1] (normalised) but Z reaches |z| = "
+                             f"{np.abs(arr).max():.3g}: normalise Z as the graph's scores were (e.g. stl.normalize), "
+                             "or pass check_range=False")
         return arr @ self.weights if columns is None else (Z.astype(float) @ self.weights).rename("score")
 
     def priorities(self) -> dict[str, int]:
@@ -307,6 +259,7 @@ class PerformanceGraph:
         """JSON-ready representation; `from_dict` inverts it exactly."""
         return {"specs": list(self.specs), "eps": self.eps,
                 "mean_graph": self.mean_graph.tolist(), "adjacency": self.adjacency.tolist(),
+                "score_range": None if self.score_range is None else list(self.score_range),
                 "weights": self.weights.tolist(),
                 "edges": [{"from": u, "to": v, "weight": w} for u, v, w in self.edges()]}
 
@@ -319,7 +272,8 @@ class PerformanceGraph:
         ValueError
             A key is missing; ``specs`` is not a list of distinct strings; a matrix is not (n, n),
             holds a non-number, NaN, inf or a negative cell; ``adjacency`` is not
-            ``reduce_graph(mean_graph, eps)`` (tolerance 1e-9) or has a cycle.
+            ``reduce_graph(mean_graph, eps)`` (tolerance 1e-9) or has a cycle; ``score_range``
+            (optional) is not two finite numbers, min <= max.
         """
         if not isinstance(d, dict):
             raise ValueError(f"a graph dict is needed, got {type(d).__name__}")
@@ -329,7 +283,7 @@ class PerformanceGraph:
         specs = d["specs"]
         if not isinstance(specs, list | tuple) or not all(isinstance(x, str) for x in specs):
             raise ValueError(f"'specs' must be a list of names (strings), got {specs!r}")
-        eps = _check_eps(d["eps"])
+        eps = check_eps(d["eps"])
         matrices = {}
         for key in ("mean_graph", "adjacency"):
             try:
@@ -341,12 +295,18 @@ class PerformanceGraph:
             if not np.isfinite(M).all() or (M < 0).any():
                 raise ValueError(f"{key!r} must hold finite, non-negative weights")
             matrices[key] = M
-        specs = _check_specs(specs, len(specs))
+        specs = check_specs(specs, len(specs))
         if not np.allclose(reduce_graph(matrices["mean_graph"], eps), matrices["adjacency"], rtol=0, atol=TOL):
             raise ValueError("'adjacency' is not the reduction of 'mean_graph' at eps (Alg. 2): "
                              "the file was edited or is not a PeGLearn graph")
         dag_weights(matrices["adjacency"])  # validates acyclicity
-        return cls(specs, eps, matrices["mean_graph"], matrices["adjacency"])
+        bounds = d.get("score_range")
+        if bounds is not None and not (isinstance(bounds, list | tuple) and len(bounds) == 2
+                                       and all(isinstance(b, int | float) and np.isfinite(b) for b in bounds)
+                                       and bounds[0] <= bounds[1]):
+            raise ValueError(f"'score_range' must be [min, max], two finite numbers, got {bounds!r}")
+        return cls(specs, eps, matrices["mean_graph"], matrices["adjacency"],
+                   None if bounds is None else (float(bounds[0]), float(bounds[1])))
 
 
 def learn_graph(Z, eps: float = 0.0, specs: Sequence[str] | None = None,
@@ -359,10 +319,10 @@ def learn_graph(Z, eps: float = 0.0, specs: Sequence[str] | None = None,
     (`scale_warning`). Raises ValueError on Z not 2-D, empty, non-numeric or NaN/inf, eps < 0 or not
     finite, specs of the wrong length or duplicated.
     """
-    eps = _check_eps(eps)
-    arr, names = _as_score_matrix(Z, specs)
+    eps = check_eps(eps)
+    arr, names = as_score_matrix(Z, specs)
     mean = _mean_graph(arr, eps, names)
-    graph = PerformanceGraph(names, eps, mean, reduce_graph(mean, eps))
+    graph = PerformanceGraph(names, eps, mean, reduce_graph(mean, eps), (float(arr.min()), float(arr.max())))
     message = _scale_warning(arr, eps, names, graph.weights) if check_scales else None
     if message:
         warnings.warn(message, UserWarning, stacklevel=2)
@@ -377,8 +337,8 @@ def scale_warning(Z, eps: float = 0.0, specs: Sequence[str] | None = None) -> st
     to one common magnitude changes the eq. 2 weights, so that a change of unit (m to cm) could reorder
     the specs. A ratio of spreads would miss columns in different units that spread alike.
     """
-    eps = _check_eps(eps)
-    arr, names = _as_score_matrix(Z, specs)
+    eps = check_eps(eps)
+    arr, names = as_score_matrix(Z, specs)
     return _scale_warning(arr, eps, names, learn_graph(arr, eps, names, check_scales=False).weights)
 
 

@@ -4,7 +4,8 @@ Dependencies point one way: notebooks -> experiments -> method core. Concretely:
 
 - the method core (`peglearn`, `analysis`, `stl`, `rewards`, `baselines`, `plotting`, `io`, `stats`, `rl/`) imports no
   experiment and none of the entry points;
-- `peglearn.py` imports only the standard library, numpy and networkx (a researcher can lift it);
+- `peglearn.py` imports only the standard library, numpy, networkx and `score_input` (numpy only): a
+  researcher can lift the two files;
 - an experiment (`experiments/<section>/`) imports no other experiment (what they share is in
   `experiments/shared.py`);
 - the harness and the CLI (`repro`, `cli`) import no experiment; only the dispatchers
@@ -20,9 +21,12 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "peg_utils"
-CORE = {"peglearn", "analysis", "stl", "rewards", "baselines", "plotting", "progress", "io", "stats", "paper", "rl"}
+CORE = {"peglearn", "score_input", "analysis", "stl", "rewards", "baselines", "plotting", "progress", "io", "stats",
+        "paper", "rl"}
 ENTRY_POINTS = {"repro", "cli", "bench", "demos"}
 DISPATCHERS = {"bench", "demos"}
+#: What the liftable core may import beyond the standard library (peg_utils modules by their short name).
+LIFTABLE = {"peglearn": {"numpy", "networkx", "score_input"}, "score_input": {"numpy"}}
 MAX_TOP_LEVEL_MODULES = 13
 MAX_LINES = 400
 
@@ -62,12 +66,12 @@ def violations(package: Path) -> list[str]:
         top = parts[1] if len(parts) > 1 else None
         for target in sorted(imports_of(path, package)):
             tparts = target.split(".")
-            if tparts[0] != root:
-                if top == "peglearn" and tparts[0] not in {"numpy", "networkx"} \
-                        and tparts[0] not in sys.stdlib_module_names:
-                    out.append(f"{name} imports {target} (peglearn.py uses only numpy and networkx)")
-                continue
             ttop = tparts[1] if len(tparts) > 1 else None
+            if top in LIFTABLE and (tparts[0] == root and ttop not in LIFTABLE[top] | {None}
+                                    or tparts[0] not in {root, *LIFTABLE[top], *sys.stdlib_module_names}):
+                out.append(f"{name} imports {target} ({top}.py uses only {', '.join(sorted(LIFTABLE[top]))})")
+            if tparts[0] != root:
+                continue
             if top in CORE and (ttop == "experiments" or ttop in ENTRY_POINTS):
                 out.append(f"{name} imports {target} (the method core imports no experiment or entry point)")
             elif top == "experiments" and ttop == "experiments" and len(parts) > 2 and len(tparts) > 2 \
@@ -83,7 +87,9 @@ def test_the_package_follows_the_dependency_rule():
 
 
 @pytest.mark.parametrize("module, line, rule", [
-    ("peglearn.py", "import pandas", "numpy and networkx"),
+    ("peglearn.py", "import pandas", "uses only networkx, numpy, score_input"),
+    ("peglearn.py", "from .stats import t_interval", "uses only networkx, numpy, score_input"),
+    ("score_input.py", "import networkx", "uses only numpy"),
     ("rewards.py", "from .experiments.grid import env", "no experiment"),
     ("stl.py", "from peg_utils import repro", "no experiment or entry point"),
     ("experiments/grid/experiment.py", "from peg_utils.experiments.car2d import env", "no other experiment"),

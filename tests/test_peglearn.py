@@ -1,5 +1,6 @@
 """PeGLearn core: the paper's worked examples, properties (Lemma, Theorem 1, acyclicity), bad input."""
 
+import json
 import warnings
 from pathlib import Path
 
@@ -348,6 +349,9 @@ def _tampered(**changes):
     ({"specs": ["a", "b"]}, "expected \\(2, 2\\)"),
     ({"specs": ["a", "a", "c"]}, "unique"),
     ({"eps": -1}, "eps must be"),
+    ({"score_range": [1.0]}, "two finite numbers"),
+    ({"score_range": [1.0, 0.0]}, "two finite numbers"),
+    ({"score_range": ["a", 1.0]}, "two finite numbers"),
 ])
 def test_from_dict_refuses_tampered_graphs(changes, match):
     with pytest.raises(ValueError, match=match):
@@ -391,6 +395,30 @@ def test_scores_of_a_dataframe_are_a_series_indexed_by_the_demonstrations():
 def test_scores_refuses_nan_and_columns_that_are_not_the_specs(Z, match):
     with pytest.raises(ValueError, match=match):
         learn_graph(pd.DataFrame({"a": [1.0], "b": [0.0]})).scores(Z)
+
+
+def test_a_graph_of_normalised_scores_refuses_raw_ones_and_keeps_its_range_through_json():
+    normalised = np.array([[0.9, 0.2, -0.4], [0.7, 0.3, -0.1]])
+    g = learn_graph(normalised, 0.1)
+    assert g.score_range == (-0.4, 0.9)
+    np.testing.assert_allclose(g.scores(normalised), normalised @ g.weights)
+    raw = normalised * 50.0  # the same runs in their own units (cm, s)
+    with pytest.raises(ValueError, match=r"learned on scores in \[-1, 1\].*reaches \|z\| = 45"):
+        g.scores(raw)
+    np.testing.assert_allclose(g.scores(raw, check_range=False), raw @ g.weights)
+    loaded = PerformanceGraph.from_dict(json.loads(json.dumps(g.to_dict())))
+    assert loaded.score_range == g.score_range
+    with pytest.raises(ValueError, match="normalised"):
+        loaded.scores(raw)
+
+
+def test_a_graph_of_raw_scores_and_a_users_graph_score_anything():
+    ratings = np.array([[5.0, 3.0, 1.0], [4.0, 4.0, 2.0]])
+    g = learn_graph(ratings, 0.5)
+    np.testing.assert_allclose(g.scores(ratings / 5), ratings / 5 @ g.weights)
+    user = PerformanceGraph.from_edges(["a", "b"], [("a", "b")])
+    assert user.score_range is None and user.scores([[3.0, 7.0]]).tolist() == [13.0]
+    assert PerformanceGraph.from_dict({k: v for k, v in user.to_dict().items() if k != "score_range"}) == user
 
 
 # --- units: learn_graph warns when the columns' scales decide the graph ---
