@@ -22,13 +22,15 @@ EXPERIMENTS = {"grid": grid, "car2d": car2d, "mir": mir, "jigsaws": jigsaws}
 
 def at_most(fast, full, where):
     """fast <= full for every number, recursively through dicts with the same keys; a tuple of sizes
-    (a grid of values to run) at fast is a subset of the one at full."""
+    (a grid of values to run) at fast is a subset of the one at full; layer widths are no wider."""
     if isinstance(fast, dict):
         assert fast.keys() == full.keys(), f"{where}: the budgets have different keys"
         for k in fast:
             at_most(fast[k], full[k], f"{where}.{k}")
     elif isinstance(fast, Number) and not isinstance(fast, bool):
         assert fast <= full, f"{where}: fast {fast} > full {full}"
+    elif where.endswith("reward_hidden"):  # layer widths: as many layers, none wider
+        assert len(fast) == len(full) and all(a <= b for a, b in zip(fast, full)), f"{where}: fast {fast} > {full}"
     elif isinstance(fast, tuple) and fast and all(isinstance(v, Number) for v in fast + tuple(full)):
         assert set(fast) <= set(full), f"{where}: fast {fast} is not a subset of full {full}"
     else:

@@ -165,7 +165,7 @@ def run_record(job: tuple[str, str, int, me.Config]) -> dict:
 
 
 def plan(cfg: me.Config, agents=AGENTS) -> list[tuple]:
-    """Every (algo, reward kind, seed, cfg) job, longest first (a TD3 step costs ~6x a PPO step at the
-    pilots' settings), so the workers finish together."""
+    """Every (algo, reward kind, seed, cfg) job, longest first (a TD3 step costs ~15x a PPO step at 5
+    TD3 envs: about 130 against 2,000 steps/s in the pilots), so the workers finish together."""
     jobs = [(algo, kind, seed, cfg) for algo, kind in agents for seed in range(cfg.seeds)]
-    return sorted(jobs, key=lambda j: -(6 * cfg.td3_steps if j[0] == "TD3" else cfg.ppo_steps))
+    return sorted(jobs, key=lambda j: -(15 * cfg.td3_steps if j[0] == "TD3" else cfg.ppo_steps))

@@ -60,9 +60,11 @@ REWARD_HIDDEN = (512, 512)
 GAMMA = 0.99
 #: Envs per agent and PPO's settings beyond sb3's defaults (gamma is the Config's own field): the
 #: pilots' choice (`pilots`, results/03_mir_navigation/pilots.csv): PPO with 16 envs x 512 steps per
-#: rollout (8192, as sb3's default 4 x 2048) and minibatches of 512; TD3 with 10 envs, so one gradient
-#: step per 10 transitions.
-PPO_ENVS, TD3_ENVS = 16, 10
+#: rollout (8192, as sb3's default 4 x 2048) and minibatches of 512. TD3 with 5 envs, one gradient step
+#: per 5 transitions: at 100k steps neither 5 nor 10 envs learned in the pilots, 10 envs at 150k steps
+#: reached 0.02 (expert) and 0.19 (PeGLearn) over 5 seeds, and the one earlier run with 5 envs reached
+#: 0.75 and 0.91 at 300k steps (archive_single_seed_run.csv), so the full budget is 300k steps at 5 envs.
+PPO_ENVS, TD3_ENVS = 16, 5
 PPO_KWARGS: dict = {"batch_size": 512, "n_steps": 512}
 TD3_KWARGS = {"learning_rate": 5e-4, "batch_size": 256, "n_steps": 5, "policy_kwargs": {"net_arch": [256, 256]}}
 ACTION_NOISE = 0.3
@@ -91,9 +93,11 @@ class Config:
 
 
 #: ``paper``: the paper's 3e6 PPO steps; its D4PG ran "under similar training conditions", so 3e6 too.
-CONFIGS = {"fast": Config(ppo_steps=2_048, td3_steps=500, max_epochs=2, episodes=10, bench_steps=3_000, seeds=2,
-                          curve_points=2, curve_episodes=2),
-           "full": Config(ppo_steps=800_000, td3_steps=150_000, max_epochs=15, episodes=100, bench_steps=20_000,
+#: ``fast`` is a smoke test of every step (CI), with a small reward MLP; ``full``'s PPO budget is twice
+#: the 800k steps whose curves still rose by 0.11-0.17 over their last 30%.
+CONFIGS = {"fast": Config(ppo_steps=2_048, td3_steps=500, max_epochs=1, episodes=10, bench_steps=3_000, seeds=2,
+                          curve_points=2, curve_episodes=2, reward_hidden=(64, 64)),
+           "full": Config(ppo_steps=1_600_000, td3_steps=300_000, max_epochs=15, episodes=100, bench_steps=20_000,
                           seeds=5),
            "paper": Config(ppo_steps=3_000_000, td3_steps=3_000_000, max_epochs=15, episodes=100, bench_steps=20_000,
                            seeds=5)}

@@ -46,6 +46,14 @@ TODAY = {"PPO": "PPO today (minibatch 64, 4 envs)", "TD3": "TD3 today (5 envs, 1
 #: (2 seeds x 20 layouts per checkpoint: the pilots' own noise is about this size); of those, the fastest
 #: (mean env steps/s of training) is chosen.
 PILOT_TOL = 0.10
+#: Settings that full runs showed not to learn, after the pilots chose them on speed alone (no pilot of
+#: the algorithm learned, `choice_text`): setting -> the evidence. Such a setting is never chosen.
+SET_ASIDE = {
+    "TD3 10 envs, 1 update per 10 transitions":
+        "chosen on speed alone, it reached 0.02 (expert) and 0.19 (PeGLearn) mean success at 150k steps over 5 "
+        "seeds (runs of commit 37a627f), where today's 5 envs had reached 0.75 and 0.91 at 300k steps in one seed "
+        "(archive_single_seed_run.csv)",
+}
 OUT = ROOT / "results" / "03_mir_navigation" / "pilots.csv"
 CACHE = ROOT / "results" / "_runs" / "03_pilots"
 
@@ -81,7 +89,8 @@ def pilot_table(names: list[str], runs: list[ma.AgentRun]) -> pd.DataFrame:
 
 def choose(table: pd.DataFrame) -> pd.DataFrame:
     """Per setting: mean success over its checkpoints and seeds, mean speed, whether it learns no
-    worse than today's (`PILOT_TOL`) and whether it is its algorithm's choice (the fastest of those)."""
+    worse than today's (`PILOT_TOL`) and whether it is its algorithm's choice (the fastest of those not
+    in `SET_ASIDE`)."""
     per = table.groupby("setting", sort=False).agg(algo=("algo", "first"), curve_mean=("success", "mean"),
                                                     final_success=("final_success", "mean"),
                                                     steps_per_s=("steps_per_s", "mean"), seeds=("seed", "nunique"))
@@ -91,7 +100,8 @@ def choose(table: pd.DataFrame) -> pd.DataFrame:
     today = per.loc[[TODAY[algo] for algo in per.algo]].set_index(per.index)
     per["no_worse"] = per.curve_mean >= today.curve_mean - PILOT_TOL - 1e-12
     per["speedup"] = per.steps_per_s / today.steps_per_s
-    fastest = per[per.no_worse].groupby("algo").steps_per_s.idxmax()
+    per["set_aside"] = per.index.isin(list(SET_ASIDE))
+    fastest = per[per.no_worse & ~per.set_aside].groupby("algo").steps_per_s.idxmax()
     per["chosen"] = per.index.isin(fastest.values)
     return per.round({"curve_mean": 3, "final_success": 3, "steps_per_s": 0, "speedup": 2})
 
@@ -135,14 +145,15 @@ def choice_text(choice: pd.DataFrame, learned: float = 0.05) -> str:
     lines = []
     for algo, rows in choice.groupby("algo", sort=False):
         chosen = rows[rows.chosen].index[0]
+        aside = "".join(f" {name!r} is set aside: {SET_ASIDE[name]}." for name in rows[rows.set_aside].index)
         if rows.curve_mean.max() < learned:
             lines.append(f"- **{algo}**: no setting learned within the pilots' budget (mean success at most "
                          f"{rows.curve_mean.max():.3f}), so \"no worse\" held for all of them trivially and "
                          f"{chosen!r} was chosen on speed alone ({rows.loc[chosen, 'speedup']:.2f}x today's); the full "
-                         "runs show whether it learns.")
+                         "runs show whether it learns." + aside)
         else:
             lines.append(f"- **{algo}**: {chosen!r}, {rows.loc[chosen, 'speedup']:.2f}x today's speed, mean success "
                          "over "
                          f"the curve {rows.loc[chosen, 'curve_mean']:.3f} against today's "
-                         f"{rows.loc[TODAY[algo], 'curve_mean']:.3f} (rule: at most {PILOT_TOL} lower).")
+                         f"{rows.loc[TODAY[algo], 'curve_mean']:.3f} (rule: at most {PILOT_TOL} lower)." + aside)
     return "\n".join(lines)

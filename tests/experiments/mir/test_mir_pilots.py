@@ -20,7 +20,8 @@ def table(curves: dict, speeds: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def test_the_fastest_setting_that_learns_no_worse_is_chosen():
+def test_the_fastest_setting_that_learns_no_worse_is_chosen(monkeypatch):
+    monkeypatch.setattr(mp, "SET_ASIDE", {})
     speeds = {TODAY_PPO: 2000, FAST_PPO: 4000, WIDE_PPO: 5000, TODAY_TD3: 300, WIDE_TD3: 600}
     curves = {TODAY_PPO: [0.2, 0.6, 0.8], FAST_PPO: [0.1, 0.5, 0.75], WIDE_PPO: [0.0, 0.2, 0.5],
               TODAY_TD3: [0.0, 0.1, 0.2], WIDE_TD3: [0.0, 0.05, 0.1]}
@@ -32,6 +33,17 @@ def test_the_fastest_setting_that_learns_no_worse_is_chosen():
     assert mp.choose(table(curves, speeds)).query("chosen").index.tolist() == [TODAY_PPO, WIDE_TD3]
     with pytest.raises(ValueError, match="lack today's setting"):
         mp.choose(table({FAST_PPO: [0.5]}, speeds))
+
+
+def test_a_setting_set_aside_by_the_full_runs_is_not_chosen_and_the_text_says_why(monkeypatch):
+    speeds = {TODAY_PPO: 2000, FAST_PPO: 4000, WIDE_PPO: 5000, TODAY_TD3: 300, WIDE_TD3: 600}
+    curves = {name: [0.0, 0.0, 0.01] for name in speeds}  # nothing learned: the choice is on speed alone
+    monkeypatch.setattr(mp, "SET_ASIDE", {})
+    assert mp.choose(table(curves, speeds)).loc[WIDE_TD3, "chosen"]
+    monkeypatch.setattr(mp, "SET_ASIDE", {WIDE_TD3: "it did not learn in the full runs"})
+    choice = mp.choose(table(curves, speeds))
+    assert choice.query("chosen").index.tolist() == [WIDE_PPO, TODAY_TD3]
+    assert f"{WIDE_TD3!r} is set aside: it did not learn in the full runs." in mp.choice_text(choice)
 
 
 def test_every_budget_uses_the_committed_pilots_choice():
