@@ -184,9 +184,11 @@ def test_json_explains_itself_and_loads_back(tmp_path, capsys):
     doc = json.loads(out.read_text())
     assert doc["schema"] == "peglearn-graph/1" and doc["input"] == str(csv) and (doc["m"], doc["n"]) == (4, 3)
     assert doc["normalization"]["method"] == "tanh" and set(doc["normalization"]["scales"]) == set(doc["specs"])
-    assert "mean_graph" in doc["fields"] and "adjacency" in doc["fields"]
+    described = {k for key in doc["fields"] for k in key.split(", ")}  # "m, n" describes both
+    assert set(doc) - {"schema", "fields"} <= described, set(doc) - described
     graph = PerformanceGraph.from_dict(doc)
     assert graph.eps == 0.1 and graph.weights.tolist() == doc["weights"] and graph.ordering() == doc["ordering"]
+    assert graph.score_range == tuple(doc["score_range"]) and max(map(abs, graph.score_range)) <= 1  # tanh
 
 
 def test_bootstrap_frequencies_are_printed_written_and_seeded(tmp_path, capsys):

@@ -21,6 +21,8 @@ FIELDS = {
              "frequency = fraction of bootstrap resamples with this edge, weak = below bootstrap.min_frequency",
     "mean_graph": "G', the edge-wise mean of the demonstrations' local graphs (Alg. 2, lines 2-3)",
     "adjacency": "the DAG: max(0, G'[i, j] - G'[j, i]), zeroed below eps (Alg. 2, lines 4-8)",
+    "score_range": "[min, max] of the (normalised) scores the graph was learned on; PerformanceGraph.scores "
+                   "refuses scores outside [-1, 1] when this range lies inside it",
     "bootstrap": "resamples of the demonstrations, or of whole clusters (`cluster`: the column), with "
                  "replacement, the graph relearned on each: their seed, the fraction giving exactly this edge set "
                  "(same_graph) and this top group (top_group); `pairs`: for every pair of specs, the fraction of "
