@@ -39,13 +39,18 @@ lint: $(STAMP) ## ruff (pyproject.toml's rules) over peg_utils/, tests/ and the 
 
 test: lint test-unit test-notebooks ## lint, unit/property tests, then nbval on the notebooks at PEG_BUDGET=fast
 
-test-unit: $(STAMP) ## pytest tests/ only
-	$(call timed,test-unit: pytest tests, $(PY) -m pytest -q tests)
+# pytest-xdist workers, one per core by default; TEST_WORKERS=0 runs everything in one process.
+TEST_WORKERS ?= auto
 
-test-notebooks: $(STAMP) ## nbval over notebooks/*.ipynb at PEG_BUDGET=fast
+test-unit: $(STAMP) ## pytest tests/ only (TEST_WORKERS processes, default one per core)
+	$(call timed,test-unit: pytest tests, $(PY) -m pytest -q -n $(TEST_WORKERS) tests)
+
+# --dist loadscope keeps each notebook's cells, in order, in one worker (one kernel per notebook).
+test-notebooks: $(STAMP) ## nbval over notebooks/*.ipynb at PEG_BUDGET=fast (one notebook per worker)
 	$(call timed,test-notebooks: nbval at PEG_BUDGET=fast, \
 	  if [ -z "$(NOTEBOOKS)" ]; then echo "no notebooks yet: nothing to check"; \
-	  else PEG_BUDGET=fast MPLBACKEND=Agg $(PY) -m pytest -q --nbval-lax --nbval-current-env $(NOTEBOOKS); fi)
+	  else PEG_BUDGET=fast MPLBACKEND=Agg $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope \
+	         --nbval-lax --nbval-current-env $(NOTEBOOKS); fi)
 
 reproduce: $(STAMP) ## run the notebooks at PEG_BUDGET (default full, in place; refuses uncommitted code); results/summary.md, claims.md, README table
 	$(call timed,reproduce (PEG_BUDGET=$(PEG_BUDGET)), \
