@@ -75,16 +75,20 @@ def plot_reward_maps(rewards_by_size: dict, envs: dict, visited: dict):
 
 
 def plot_dags(graphs: dict):
-    """The learned DAG of every grid next to the user's DAG (one panel each), with the specs' legend."""
+    """The learned DAG of every grid next to the user's DAG (one panel each), with the specs' legend and
+    what an edge means in each (a learned edge's weight is a measured difference; a user's edge has none)."""
     import matplotlib.pyplot as plt
 
     from peg_utils.plotting import draw_dag
 
-    fig, axes = plt.subplots(1, len(graphs), figsize=(3.0 * len(graphs), 3.3), squeeze=False)
+    fig, axes = plt.subplots(1, len(graphs), figsize=(3.0 * len(graphs), 3.5), squeeze=False)
     for ax, (title, graph) in zip(axes[0], graphs.items()):
-        draw_dag(graph, ax=ax, title=title, edge_labels=graph.mean_graph.any())
-    fig.text(0.5, 0.01, SPEC_LEGEND + "  (edge i → j: i more important)", ha="center", fontsize=8)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
+        draw_dag(graph, ax=ax, title=title, edge_labels=graph.score_range is not None)  # a user's edges: no weight
+    fig.text(0.5, 0.095, SPEC_LEGEND, ha="center", fontsize=8)
+    fig.text(0.5, 0.01, "learned: edge i → j, i was performed better than j, by the net mean difference of "
+             "normalised robustness shown;\nuser: edge i → j, the user ranks i above j (no weight). Eq. 2 gives "
+             "the spec at the top the highest weight in both.", ha="center", fontsize=7.5)
+    fig.tight_layout(rect=(0, 0.15, 1, 1))
     return fig
 
 
@@ -103,6 +107,10 @@ def plot_success_bars(summary: pd.DataFrame, optimal: dict, methods, paper: dict
         ax.bar(x, g["success"], width, color=STYLE[method][1], label=name(method),
                yerr=[g["success"] - g["ci_lo"], g["ci_hi"] - g["success"]], capsize=2,
                error_kw={"elinewidth": 1, "ecolor": "#333333"})
+        for xi, value in zip(x, g["success"]):
+            if value < 0.005:  # a bar of height 0 would not show: say it is there, and 0
+                ax.text(xi, 0.01, "0", ha="center", va="bottom", fontsize=7, color=STYLE[method][1],
+                        fontweight="bold")
         if paper and method in paper:
             ax.plot(x, [paper[method]] * len(sizes), "D", mfc="white", mec=STYLE[method][1], mew=1.5, ms=6,
                     label=f"paper, {name(method)}: {paper[method]:.2f} (size not stated)")
@@ -115,18 +123,23 @@ def plot_success_bars(summary: pd.DataFrame, optimal: dict, methods, paper: dict
 
 def plot_success_vs(summary: pd.DataFrame, x: str, optimal, methods, xlabel: str, title: str,
                     log2: bool = False, target: float | None = None):
-    """Mean success (line, marker) and 95% interval (band) against ``x`` per method; the optimal
-    policy as a black line (a dict x -> value, or one number) and an optional target line."""
+    """Mean success (line, marker) and its 95% interval (error bar) against ``x`` per method, the
+    methods side by side at each x so that no interval hides another (bands would merge into one);
+    the optimal policy as a black line (a dict x -> value, or one number) and an optional target line."""
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.5, 3.6))
-    for method in methods:
+    values = np.sort(summary[x].unique())
+    step = np.diff(np.log2(values) if log2 else values).min() if len(values) > 1 else 1.0
+    for k, method in enumerate(methods):
         g = summary[summary["method"] == method].sort_values(x)
         _, color, ls = STYLE[method]
         marker, filled = MARKERS.get(method, ("o", True))
-        ax.plot(g[x], g["success"], ls, marker=marker, color=color, label=name(method), lw=1.6,
-                ms=4 if filled else 7, mfc=color if filled else "none", mew=1.4)
-        ax.fill_between(g[x], g["ci_lo"], g["ci_hi"], color=color, alpha=0.15, lw=0)
+        shift = (k - (len(methods) - 1) / 2) * 0.07 * step
+        xs = g[x] * 2.0 ** shift if log2 else g[x] + shift
+        ax.errorbar(xs, g["success"], yerr=[g["success"] - g["ci_lo"], g["ci_hi"] - g["success"]], fmt=ls,
+                    marker=marker, color=color, label=name(method), lw=1.6, ms=4 if filled else 7,
+                    mfc=color if filled else "none", mew=1.4, elinewidth=0.9, capsize=2)
     if isinstance(optimal, dict):
         ax.plot(list(optimal), list(optimal.values()), color="black", lw=1.2, label="optimal policy")
     else:
