@@ -263,6 +263,44 @@ def null_inflation_text(rates: Mapping, runs: pd.DataFrame, alpha: float = 0.05)
     return " ".join(lines)
 
 
+def rank_agreement(a, b) -> np.ndarray:
+    """Kendall's tau-a of two level vectors along the last axis: the mean over spec pairs of
+    sign(a_i - a_j) * sign(b_i - b_j) (a tie counts 0). 1: the same order, -1: reversed, 0: unrelated."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    i, j = np.triu_indices(a.shape[-1], k=1)
+    return (np.sign(a[..., i] - a[..., j]) * np.sign(b[..., i] - b[..., j])).mean(axis=-1)
+
+
+def direction_blindness(studies: Mapping[str, pd.DataFrame],
+                        pegl: Mapping[int, np.ndarray]) -> tuple[pd.DataFrame, str]:
+    """Why the inverse model scores like the null one: per model (``studies``: name -> one simulated
+    survey), PeGLearn's mean Hamming score and mean rank agreement (`rank_agreement`) against the stated
+    priorities, and a sentence. The Hamming score counts differing levels, not their direction: the
+    exact reversal of 3 > 2 > 1 keeps the middle level and so differs in 2 of 3, which is also what a
+    uniformly random assignment of levels differs in on average."""
+    rows = {}
+    for name, survey in studies.items():
+        human, levels = stated_levels(survey), np.array([pegl[b] for b in survey["batch"]])
+        rows[name] = {"PH_hamming": float(hamming(levels, human).mean()),
+                      "PH_rank_agreement": float(rank_agreement(levels, human).mean())}
+    table = pd.DataFrame(rows).T
+    strict = np.arange(N_LEVELS, 0, -1)
+    reversal = float(hamming(strict, strict[::-1]))
+    grid = np.stack(np.meshgrid(*[np.arange(1, N_LEVELS + 1)] * N_LEVELS, indexing="ij"), -1).reshape(-1, N_LEVELS)
+    uniform = float(hamming(grid, strict).mean())  # all 3^3 assignments, equally likely
+    inv, null = table.loc["inverse"], table.loc["null"]
+    text = (f"Under the inverse model PeGLearn's mean Hamming score is {inv.PH_hamming:.3f}, against "
+            f"{null.PH_hamming:.3f} under the null: the Hamming score cannot tell an opposite ordering from an "
+            f"unrelated one. Reversing {' > '.join(map(str, strict))} keeps the middle level, so it differs in "
+            f"{reversal:.3f} of the specs, which is also the expected score of a uniformly random assignment "
+            f"({uniform:.3f} over the {len(grid)} assignments). The rank agreement (Kendall's tau-a, ties 0) tells "
+            f"them apart: {inv.PH_rank_agreement:+.2f} under the inverse model, {null.PH_rank_agreement:+.2f} under "
+            f"the null, {table.loc['main', 'PH_rank_agreement']:+.2f} under the main model. The paper's score is "
+            "Hamming, so the analysis keeps it; a real study that wants to tell 'opposite' from 'unrelated' "
+            "needs a rank measure beside it.")
+    return table, text
+
+
 def metrics_rows(kept: pd.DataFrame, res: Mapping, rates: pd.DataFrame, null_rates: Mapping,
                  power_analytic: float, calibrated: pd.DataFrame, rm: Mapping, cfg: Config) -> list[dict]:
     """Notebook 04's rows of metrics.json, the paper's numbers from `peg_utils.paper`; every row is

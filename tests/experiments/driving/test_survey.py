@@ -372,3 +372,26 @@ def test_decisions_record_the_seeds_and_thresholds_of_the_config():
                           "montecarlo": cfg.montecarlo_seed}
     assert d["thresholds"] == {"eps": cfg.eps, "alpha": mc.ALPHA, "k_clusters": cfg.k_clusters}
     assert d["inputs"] == {"survey_csv": "study.csv", "attention": "Blue"}
+
+
+def test_rank_agreement_is_one_for_the_same_order_minus_one_reversed_and_ties_count_zero():
+    assert sa.rank_agreement([3, 2, 1], [3, 2, 1]) == 1.0
+    assert sa.rank_agreement([3, 2, 1], [1, 2, 3]) == -1.0
+    assert sa.rank_agreement([3, 2, 1], [2, 2, 2]) == 0.0
+    np.testing.assert_allclose(sa.rank_agreement([[3, 2, 1]], [[3, 1, 1]]), [2 / 3])  # one tied pair
+
+
+def _stated(levels) -> pd.DataFrame:
+    levels = np.atleast_2d(levels)
+    return pd.DataFrame({**{c: levels[:, k] for k, c in enumerate(sv.PRIORITY_COLUMNS)}, "batch": 1})
+
+
+def test_hamming_scores_a_reversal_like_random_levels_and_the_rank_agreement_tells_them_apart():
+    pegl = {1: np.array([3, 2, 1])}
+    studies = {"main": _stated([3, 2, 1]), "inverse": _stated([1, 2, 3]),
+               "null": _stated(list(product([1, 2, 3], repeat=3)))}  # every assignment once: the uniform law
+    table, text = sa.direction_blindness(studies, pegl)
+    np.testing.assert_allclose(table.PH_hamming, [0.0, 2 / 3, 2 / 3])
+    np.testing.assert_allclose(table.PH_rank_agreement, [1.0, -1.0, 0.0], atol=1e-12)
+    assert "0.667 of the specs" in text and "(0.667 over the 27 assignments)" in text
+    assert "-1.00 under the inverse model, +0.00 under the null, +1.00 under the main model" in text
