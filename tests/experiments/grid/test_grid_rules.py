@@ -103,9 +103,9 @@ def test_reward_dilution_tracks_failed_demonstrations_crossing_the_optimal_route
     """On the committed 8x8 layout 0, adding demonstrations (more failures among them) turns more of the
     optimally reachable cells negative: the reward rule's mean over visits, which the notebook discusses."""
     from peg_utils.experiments.grid import demos as dg
-    from peg_utils.experiments.grid import report as gr
+    from peg_utils.experiments.grid import discussion as gd
 
-    table = gr.reward_dilution({0: dg.load(8, dg.P_MAIN, layout=0)}, (2, 128))
+    table = gd.reward_dilution({0: dg.load(8, dg.P_MAIN, layout=0)}, (2, 128))
     assert table.index.tolist() == [2, 128]
     assert ((table["reachable cells with R < 0"] >= 0) & (table["reachable cells with R < 0"] <= 1)).all()
     assert table.loc[128, "reachable cells with R < 0"] > table.loc[2, "reachable cells with R < 0"]
