@@ -2,7 +2,8 @@
 
 Z is an (m, n) matrix: m demonstrations scored on n task specifications. An edge i -> j means
 specification i was performed better than j (rho_i - rho_j >= eps). This module imports only
-numpy and networkx, so a researcher can use it on any score matrix.
+numpy, networkx and `score_input` (its input checks, numpy only), so a researcher can use the two
+files on any score matrix.
 """
 
 from __future__ import annotations
