@@ -93,6 +93,23 @@ def moved_text(moved: pd.DataFrame, steps_now: dict) -> str:
     return "\n".join(lines)
 
 
+def earlier_text(earlier: pd.DataFrame, summary: pd.DataFrame, steps_now: dict, envs_now: dict) -> str:
+    """Per agent of ``earlier`` (`runs.earlier_runs`), its earlier budget's success beside today's
+    (``summary``: `runs.success_summary`; ``steps_now``, ``envs_now``: per agent), and whether the two
+    95% intervals over seeds overlap (if not, the change of budget or setting moved the success)."""
+    lines = []
+    for row in earlier.itertuples():
+        now = summary.loc[row.agent]
+        apart = row.ci_hi < now.ci_lo or now.ci_hi < row.ci_lo
+        lines.append(f"- **{LABELS[row.agent]}**: {row.success:.2f} [{row.ci_lo:.2f}, {row.ci_hi:.2f}] at "
+                     f"{row.steps:,} steps with {row.envs} envs ({row.seeds} seeds, commit {row.commit}); now "
+                     f"{now.success:.2f} [{now.ci_lo:.2f}, {now.ci_hi:.2f}] at {steps_now[row.agent]:,} steps with "
+                     f"{envs_now[row.agent]} envs: "
+                     + ("the intervals do not overlap, so the budget and settings moved it." if apart else
+                        "the intervals overlap."))
+    return "\n".join(lines) if lines else "No records of earlier budgets or settings."
+
+
 def budget_verdicts(curves: dict) -> pd.DataFrame:
     """Per agent: the mean curve at half and at the full budget, and whether it has plateaued (`PLATEAU_TOL`)."""
     rows = []

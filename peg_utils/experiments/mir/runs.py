@@ -79,3 +79,32 @@ def records_provenance(cache, cfg: me.Config, agents=AGENTS) -> dict:
     mine = [r for r in records if r["key"] in keys]
     return {"runs": len(mine), "invocations": len({r["call_started"] for r in mine}),
             "commits": sorted({str(r.get("commit")) for r in mine}), "other": len(records) - len(mine)}
+
+
+def earlier_runs(cache, cfg: me.Config, agents=AGENTS) -> pd.DataFrame:
+    """The records in ``cache`` that are not of ``cfg``'s plan (earlier budgets, settings or code), one
+    row per (agent, steps, envs, commit): their seeds and mean success with the 95% t-interval over seeds,
+    read from the records themselves, so a change of budget or setting can be compared with today's runs."""
+    import re
+    from pathlib import Path
+
+    from peg_utils.rl.runs import code_hash, job_key, load_record
+
+    keys = {job_key(run_record, item, code_hash(run_record.__module__)) for item in plan(cfg, agents)}
+    groups: dict = {}
+    for path in sorted(Path(cache).glob("*.json")):
+        record = load_record(path)
+        if record["key"] in keys:
+            continue
+        run = AgentRun.from_record(record["result"])
+        envs = re.search(rf"{run.algo.lower()}_envs=(\d+)", record["item"])
+        groups.setdefault((run.agent, run.steps, int(envs.group(1)) if envs else None, record.get("commit")),
+                          []).append(run)
+    rows = []
+    for (agent, steps, envs, commit), members in sorted(groups.items(), key=lambda g: (AGENT_KEYS.index(g[0][0]),
+                                                                                       g[0][1])):
+        summary = success_over_seeds({agent: sorted(members, key=lambda r: r.seed)}).iloc[0]
+        rows.append({"agent": agent, "steps": steps, "envs": envs, "commit": commit, "seeds": len(members),
+                     "success": summary["success"], "ci_lo": summary["ci_lo"], "ci_hi": summary["ci_hi"]})
+    return pd.DataFrame(rows, columns=["agent", "steps", "envs", "commit", "seeds", "success", "ci_lo", "ci_hi"])
+

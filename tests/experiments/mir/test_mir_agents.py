@@ -117,3 +117,44 @@ def test_moved_text_blames_budget_or_settings_only_for_an_expert_agent_that_move
     assert "inside today's interval" in lines[0] and "budget" not in lines[0]
     assert "outside" in lines[1] and "expert reward did not change" in lines[1] and "300,000 then" in lines[1]
     assert "outside" in lines[2] and "not why" in lines[2]
+
+
+def test_earlier_runs_summarise_the_records_of_other_budgets_and_leave_todays_out(tmp_path):
+    import json
+
+    from peg_utils.experiments.mir.agents import AgentRun, plan, run_record
+    from peg_utils.rl.runs import code_hash, job_key
+    from peg_utils.rl.sb3 import SuccessRate
+
+    cfg = me.config("fast")
+
+    def write(name, key, item, commit, algo, kind, seed, rate, steps):
+        success = SuccessRate(int(rate * 100), 100, rate, (0.0, 1.0))
+        run = AgentRun(algo, kind, seed, steps, success, [(steps, rate)], 1.0)
+        (tmp_path / f"{name}.json").write_text(json.dumps({"key": key, "item": item, "commit": commit,
+                                                           "result": run.record()}))
+
+    for seed, rate in enumerate((0.1, 0.3)):
+        write(f"old{seed}", f"old{seed}", "('TD3', 'expert', 0, Config(td3_envs=10))", "aaa", "TD3", "expert", seed,
+              rate, 150)
+    today = plan(cfg)[0]
+    write("today", job_key(run_record, today, code_hash(run_record.__module__)), repr(today), "bbb", today[0],
+          today[1], today[2], 0.9, 500)
+    table = mruns.earlier_runs(tmp_path, cfg)
+    assert table[["agent", "steps", "envs", "commit", "seeds"]].values.tolist() == [["TD3_expert", 150, 10, "aaa", 2]]
+    assert table.loc[0, "success"] == pytest.approx(0.2) and table.loc[0, "ci_lo"] < 0.2 < table.loc[0, "ci_hi"]
+
+
+def test_earlier_text_says_whether_a_change_of_budget_moved_the_success():
+    earlier = pd.DataFrame([{"agent": "TD3_expert", "steps": 150_000, "envs": 10, "commit": "aaa", "seeds": 5,
+                             "success": 0.02, "ci_lo": 0.0, "ci_hi": 0.05},
+                            {"agent": "PPO_expert", "steps": 800_000, "envs": 16, "commit": "aaa", "seeds": 5,
+                             "success": 0.76, "ci_lo": 0.71, "ci_hi": 0.81}])
+    summary = pd.DataFrame({"success": [0.7, 0.8], "ci_lo": [0.5, 0.75], "ci_hi": [0.9, 0.85]},
+                           index=["TD3_expert", "PPO_expert"])
+    text = mr.earlier_text(earlier, summary, {"TD3_expert": 300_000, "PPO_expert": 1_600_000},
+                           {"TD3_expert": 5, "PPO_expert": 16}).splitlines()
+    assert text[0].startswith("- **TD3 (for D4PG), expert reward**: 0.02 [0.00, 0.05] at 150,000 steps with 10 envs (5 seeds")
+    assert text[0].endswith("do not overlap, so the budget and settings moved it.")
+    assert text[1].endswith("the intervals overlap.")
+    assert mr.earlier_text(earlier.iloc[:0], summary, {}, {}) == "No records of earlier budgets or settings."
