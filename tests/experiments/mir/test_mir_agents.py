@@ -154,7 +154,8 @@ def test_earlier_text_says_whether_a_change_of_budget_moved_the_success():
                            index=["TD3_expert", "PPO_expert"])
     text = mr.earlier_text(earlier, summary, {"TD3_expert": 300_000, "PPO_expert": 1_600_000},
                            {"TD3_expert": 5, "PPO_expert": 16}).splitlines()
-    assert text[0].startswith("- **TD3 (for D4PG), expert reward**: 0.02 [0.00, 0.05] at 150,000 steps with 10 envs (5 seeds")
+    assert text[0].startswith("- **TD3 (for D4PG), expert reward**: 0.02 [0.00, 0.05] at 150,000 steps with 10 envs "
+                              "(5 seeds")
     assert text[0].endswith("do not overlap, so the budget and settings moved it.")
     assert text[1].endswith("the intervals overlap.")
     assert mr.earlier_text(earlier.iloc[:0], summary, {}, {}) == "No records of earlier budgets or settings."
