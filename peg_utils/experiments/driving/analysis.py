@@ -263,6 +263,15 @@ def null_inflation_text(rates: Mapping, runs: pd.DataFrame, alpha: float = 0.05)
     return " ".join(lines)
 
 
+def means_beside_paper(means: pd.DataFrame) -> tuple[dict, dict]:
+    """The marginal means per agent (``means``: `marginal_means`) beside the paper's, as the series and
+    the SE error bars of a bar chart: ({"ours (simulated)": ..., "paper": ...}, the same keys -> SE)."""
+    series = {"ours (simulated)": means.loc[list(AGENTS), "mean"].to_numpy(),
+              "paper": np.array([PAPER_MEANS[a] for a in AGENTS])}
+    errors = {"ours (simulated)": means.loc[list(AGENTS), "se"].to_numpy(), "paper": np.full(len(AGENTS), PAPER_SE)}
+    return series, errors
+
+
 def rank_agreement(a, b) -> np.ndarray:
     """Kendall's tau-a of two level vectors along the last axis: the mean over spec pairs of
     sign(a_i - a_j) * sign(b_i - b_j) (a tie counts 0). 1: the same order, -1: reversed, 0: unrelated."""

@@ -395,3 +395,12 @@ def test_hamming_scores_a_reversal_like_random_levels_and_the_rank_agreement_tel
     np.testing.assert_allclose(table.PH_rank_agreement, [1.0, -1.0, 0.0], atol=1e-12)
     assert "0.667 of the specs" in text and "(0.667 over the 27 assignments)" in text
     assert "-1.00 under the inverse model, +0.00 under the null, +1.00 under the main model" in text
+
+
+def test_the_marginal_means_are_set_beside_the_papers_in_agent_order():
+    means = pd.DataFrame({"mean": [0.6, 0.4, 0.7], "se": [0.02, 0.03, 0.04]}, index=["RH", "PH", "KH"])
+    series, errors = sa.means_beside_paper(means)
+    np.testing.assert_allclose(series["ours (simulated)"], [0.4, 0.7, 0.6])  # PH, KH, RH
+    np.testing.assert_allclose(series["paper"], [sa.PAPER_MEANS[a] for a in sa.AGENTS])
+    np.testing.assert_allclose(errors["ours (simulated)"], [0.03, 0.04, 0.02])
+    assert (errors["paper"] == sa.PAPER_SE).all() and errors.keys() == series.keys()
