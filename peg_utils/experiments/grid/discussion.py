@@ -116,12 +116,18 @@ def discussion(*, with_tv, no_tv, parity, optimal, m_star, ratio_text, agree, ga
     return "\n".join(out)
 
 
+def _ablation_gains(ablation: pd.DataFrame) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Success gained over the main runs by (PeGLearn, user DAG): with the scores rescaled, with twice the episodes."""
+    main, rescaled, longer = (ablation.loc[v] for v in ablation.index)
+    return ((rescaled["peglearn"] - main["peglearn"], rescaled["manual"] - main["manual"]),
+            (longer["peglearn"] - main["peglearn"], longer["manual"] - main["manual"]))
+
+
 def _ablation_verdict(ablation: pd.DataFrame, margin: float) -> str:
     """One sentence on what the 15x15 ablation isolates, from its intervals (inside +-margin = no difference)."""
     def small(v):
         r = ablation.loc[v]
         return r["ci_lo"] > -margin and r["ci_hi"] < margin
-    main, rescaled, longer = (ablation.loc[v] for v in ablation.index)
     text = []
     if small(ablation.index[1]) and not small(ablation.index[0]):
         text.append(f"With the scores rescaled, the difference's interval lies inside ±{margin:.2f}: the two DAGs "
@@ -130,8 +136,7 @@ def _ablation_verdict(ablation: pd.DataFrame, margin: float) -> str:
         text.append(f"With the scores rescaled the difference stays inside ±{margin:.2f}, as it already was.")
     else:
         text.append(f"Rescaling the scores does not bring the difference inside ±{margin:.2f}.")
-    both = rescaled["peglearn"] - main["peglearn"], rescaled["manual"] - main["manual"]
-    more = longer["peglearn"] - main["peglearn"], longer["manual"] - main["manual"]
+    both, more = _ablation_gains(ablation)
     text.append(f"Rescaling changes the success by {both[0]:+.2f} (PeGLearn) and {both[1]:+.2f} (user DAG); twice "
                 f"the episodes by {more[0]:+.2f} and {more[1]:+.2f}.")
     return " ".join(text)
@@ -143,9 +148,9 @@ def _large_grid_diagnosis(ablation: pd.DataFrame, margin: float, optimal: float,
     demonstration scores that lifts both (by more than ``margin``) while twice the episodes does not
     says the scale of the rewards, not the DAG or the training length, holds them back. ``spacing``:
     the mean scores per method (rows) of the demonstrations that reached the goal and of those that did not."""
-    main, rescaled, longer = (ablation.loc[v] for v in ablation.index)
-    lifted = min(rescaled["peglearn"] - main["peglearn"], rescaled["manual"] - main["manual"])
-    trained = max(abs(longer["peglearn"] - main["peglearn"]), abs(longer["manual"] - main["manual"]))
+    main, rescaled, _ = (ablation.loc[v] for v in ablation.index)
+    both, more = _ablation_gains(ablation)
+    lifted, trained = min(both), max(map(abs, more))
     best_irl = max(irl.values())
     facts = (f"Both DAG methods fall short on this grid: {main['peglearn']:.2f} (PeGLearn) and {main['manual']:.2f} "
              f"(user DAG) against the optimal policy's {optimal:.2f} and IRL's "

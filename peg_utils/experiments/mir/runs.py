@@ -66,15 +66,22 @@ def episodes_table(runs: list[AgentRun]) -> pd.DataFrame:
     return table[first + [c for c in table.columns if c not in first]]
 
 
+def _plan_keys(cfg: me.Config, agents=AGENTS) -> set[str]:
+    """The record names (`rl.runs.job_key`) of the runs of ``cfg``'s plan under today's code."""
+    from peg_utils.rl.runs import code_hash, job_key
+
+    code = code_hash(run_record.__module__)
+    return {job_key(run_record, item, code) for item in plan(cfg, agents)}
+
+
 def records_provenance(cache, cfg: me.Config, agents=AGENTS) -> dict:
     """What the run records in ``cache`` say about the runs of ``cfg``'s plan: how many are there, how
     many invocations and which commits wrote them, and how many other records (other budgets or code)."""
     from pathlib import Path
 
-    from peg_utils.rl.runs import code_hash, job_key, load_record
+    from peg_utils.rl.runs import load_record
 
-    code = code_hash(run_record.__module__)
-    keys = {job_key(run_record, item, code) for item in plan(cfg, agents)}
+    keys = _plan_keys(cfg, agents)
     records = [load_record(p) for p in sorted(Path(cache).glob("*.json"))]
     mine = [r for r in records if r["key"] in keys]
     return {"runs": len(mine), "invocations": len({r["call_started"] for r in mine}),
@@ -88,9 +95,9 @@ def earlier_runs(cache, cfg: me.Config, agents=AGENTS) -> pd.DataFrame:
     import re
     from pathlib import Path
 
-    from peg_utils.rl.runs import code_hash, job_key, load_record
+    from peg_utils.rl.runs import load_record
 
-    keys = {job_key(run_record, item, code_hash(run_record.__module__)) for item in plan(cfg, agents)}
+    keys = _plan_keys(cfg, agents)
     groups: dict = {}
     for path in sorted(Path(cache).glob("*.json")):
         record = load_record(path)
