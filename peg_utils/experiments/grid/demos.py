@@ -90,9 +90,10 @@ def trace(env: GridWorldEnv, states) -> dict:
     return {"d_obs": env.d_obs[states], "d_goal": env.d_goal[states]}
 
 
-def scores(env: GridWorldEnv, demos) -> pd.DataFrame:
-    """Raw robustness matrix Z (rows = demonstrations, columns = phi1..phi3) via rtamt."""
-    return score_matrix(grid_specs(env.T_goal), [trace(env, s) for s in demos])
+def scores(env: GridWorldEnv, demos, T_goal: int | None = None) -> pd.DataFrame:
+    """Raw robustness matrix Z (rows = demonstrations, columns = phi1..phi3) via rtamt; phi3's deadline
+    is ``T_goal`` (default the env's BFS time)."""
+    return score_matrix(grid_specs(env.T_goal if T_goal is None else T_goal), [trace(env, s) for s in demos])
 
 
 def demonstrate(env: GridWorldEnv, who: Demonstrator,

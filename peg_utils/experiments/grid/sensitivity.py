@@ -25,7 +25,7 @@ import pandas as pd
 
 from peg_utils.analysis import compare_edges, same_ordering
 from peg_utils.peglearn import learn_graph
-from peg_utils.stl import normalize, score_matrix
+from peg_utils.stl import normalize
 
 from . import demos as dg
 from . import experiment as ge
@@ -38,9 +38,7 @@ M_VALUES = (8, 32)
 
 def raw_scores(demos: dg.GridDemos, deadline: float) -> pd.DataFrame:
     """Robustness (cells) of ``demos`` with phi3's deadline at ``deadline`` x T_goal."""
-    env = demos.env
-    specs = dg.grid_specs(int(round(deadline * env.T_goal)))
-    return score_matrix(specs, [dg.trace(env, s) for s in demos.states])
+    return dg.scores(demos.env, demos.states, T_goal=int(round(deadline * demos.env.T_goal)))
 
 
 def phi1_on_top(graph) -> bool:
