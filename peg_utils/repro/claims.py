@@ -51,7 +51,9 @@ CLAIMS = (
     Claim("Sec. 4.1, 2D car", "The learned DAG of the 2D driving task is the paper's figure (phi1 on top)",
           ("car2d_dag_edges_matched", "car2d_dag_edges_reversed", "car2d_dag_edges_extra")),
     Claim("Sec. 4.1, 2D car", "The learned rewards follow the task's entities: high at the goal, low near the "
-          "obstacle", ("car2d_reward_goal_minus_obstacle_peglearn", "car2d_reward_goal_minus_obstacle_manual")),
+          "obstacle (checked against shuffled-score and random-DAG controls)",
+          ("car2d_reward_beats_controls", "car2d_reward_goal_minus_obstacle_peglearn",
+           "car2d_reward_goal_minus_obstacle_manual")),
     Claim("Sec. 4.2, MiR100", "PPO succeeds about as often on PeGLearn's reward as on the expert's (79% vs 81%)",
           ("mir_ppo_difference_peglearn_expert", "mir_ppo_success_peglearn", "mir_ppo_success_expert")),
     Claim("Sec. 4.2, MiR100", "D4PG succeeds about as often on PeGLearn's reward as on the expert's (90% vs 93%; "
