@@ -26,12 +26,24 @@ help: ## list the targets
 
 setup: $(STAMP) ## build .venv from environment.lock (hash-checked) and install peg_utils
 
-$(STAMP): environment.lock pyproject.toml
-	$(call timed,setup: $(VENV) from environment.lock, \
-	  $(PYTHON3) -m venv $(VENV) && \
-	  $(PY) -m pip install --quiet --disable-pip-version-check --require-hashes -r environment.lock 2>&1 \
-	    | { grep -v "is ignored: it is neither a file nor a directory" || true; } && \
-	  $(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . && \
+# INSTALLER=uv (default) installs environment.lock with uv, itself hash-pinned in bootstrap.lock: the same pins
+# and hashes as pip, in about a tenth of the time. If uv cannot (say, an index folder it cannot read), pip does.
+# INSTALLER=pip uses pip only.
+INSTALLER ?= uv
+PIP := $(PY) -m pip install --quiet --disable-pip-version-check
+# pip's note on each index folder that lacks a package is noise here.
+NO_FOLDER_NOTES := 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }
+PIP_LOCK := $(PIP) --require-hashes -r environment.lock $(NO_FOLDER_NOTES)
+UV_LOCK := $(PIP) --require-hashes -r bootstrap.lock $(NO_FOLDER_NOTES) && \
+  $(VENV)/bin/uv pip install --quiet --python $(PY) --require-hashes --index-strategy unsafe-best-match \
+    -r environment.lock
+INSTALL_LOCK := $(if $(filter uv,$(INSTALLER)),\
+  { $(UV_LOCK) || { echo "uv could not install environment.lock: pip installs it"; $(PIP_LOCK); }; },$(PIP_LOCK))
+
+$(STAMP): environment.lock bootstrap.lock pyproject.toml
+	$(call timed,setup: $(VENV) from environment.lock ($(INSTALLER)), \
+	  $(PYTHON3) -m venv $(VENV) && $(INSTALL_LOCK) && \
+	  $(PIP) --no-deps --no-build-isolation -e . && \
 	  touch $(STAMP))
 
 lint: $(STAMP) ## ruff (pyproject.toml's rules) over peg_utils/, tests/ and the data scripts
@@ -62,11 +74,12 @@ reproduce: $(STAMP) ## run the notebooks at PEG_BUDGET (default full, in place; 
 bench: $(STAMP) ## benchmark learn_graph (speed-up vs the literal loop, memory); writes results/bench.json
 	$(call timed,bench, $(PY) -m peg_utils.bench)
 
-lock: ## recompile environment.lock from requirements.in (needs network to the package index)
+lock: ## recompile environment.lock from requirements.in and bootstrap.lock from bootstrap.in (needs the package index)
 	$(call timed,lock, \
 	  $(PYTHON3) -m venv /tmp/peg-lock-venv && /tmp/peg-lock-venv/bin/pip install --quiet pip-tools && \
-	  /tmp/peg-lock-venv/bin/pip-compile --quiet --generate-hashes --allow-unsafe --strip-extras --no-header \
-	    -o environment.lock requirements.in)
+	  for name in environment:requirements bootstrap:bootstrap; do \
+	    /tmp/peg-lock-venv/bin/pip-compile --quiet --generate-hashes --allow-unsafe --strip-extras --no-header \
+	      -o $${name%%:*}.lock $${name##*:}.in || exit 1; done)
 
 clean: ## remove .venv and caches (never results/ or data/)
 	$(call timed,clean, rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info; \
