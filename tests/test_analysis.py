@@ -73,22 +73,28 @@ def test_bootstrap_in_small_blocks_equals_learn_graph_on_each_unequal_cluster_re
 
 
 def test_bootstrap_memory_stays_near_its_budget(monkeypatch):
-    """3000 x 120 with 200 resamples: the local graphs of all rows would take 345 MB, one float per
-    resample and ordered pair 23 MB; with an 8 MB budget the bootstrap's peak stays under 40 MB."""
+    """1000 x 60 with 200 resamples: all resamples' mean graphs and counts at once take about 19 MB; with
+    a 2 MB budget the bootstrap's peak stays under 10 MB, and without one (the control) it does not."""
     import tracemalloc
 
     from peg_utils import analysis
 
-    monkeypatch.setattr(analysis, "WORK_BYTES", 8 * 2**20)
-    Z = np.random.default_rng(0).normal(size=(3000, 120))
-    tracemalloc.start()
-    try:
-        boot = bootstrap_edges(Z, 0.05, n_resamples=200, seed=0, progress=False)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
-    assert boot.present.shape == (200, 120, 120)
-    assert peak < 40 * 2**20, f"peak {peak / 2**20:.0f} MB"
+    Z = np.random.default_rng(0).normal(size=(1000, 60))
+
+    def peak_bytes(budget):
+        monkeypatch.setattr(analysis, "WORK_BYTES", budget)
+        tracemalloc.start()
+        try:
+            boot = bootstrap_edges(Z, 0.05, n_resamples=200, seed=0, progress=False)
+            return boot, tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+
+    boot, peak = peak_bytes(2 * 2**20)
+    unbounded, unbounded_peak = peak_bytes(2**30)
+    assert boot.present.shape == (200, 60, 60) and np.array_equal(boot.present, unbounded.present)
+    assert peak < 10 * 2**20, f"peak {peak / 2**20:.0f} MB"
+    assert unbounded_peak > 10 * 2**20, "the bound cannot fail at this size"
 
 
 def test_edge_frequencies_are_computed_once():
