@@ -34,6 +34,7 @@ def test_notebook_is_small_and_executed(path):
     assert path.stat().st_size < 2 * 2**20, "keep committed notebooks under 2 MB"
     code = [c for c in cells(path) if c["cell_type"] == "code" and c["source"]]
     assert all(c.get("execution_count") for c in code), "commit notebooks with the outputs of a full run"
+    assert "widgets" not in json.loads(path.read_text())["metadata"], "the harness drops progress-bar widget state"
 
 
 def _texts(cell) -> list[str]:

@@ -397,7 +397,8 @@ def test_a_run_that_fails_late_leaves_every_committed_file_byte_identical(result
 def test_a_successful_run_replaces_the_committed_results_together(results, tmp_path, monkeypatch):
     monkeypatch.setenv("PEG_BUDGET", "full")
     committed_results(results)
-    nb = make_notebook(notebook_dir(tmp_path) / "09_x.ipynb", ["x = 1", WRITES])
+    bar = "from tqdm.auto import tqdm\nx = sum(tqdm(range(3)))"  # a progress bar leaves widget state behind
+    nb = make_notebook(notebook_dir(tmp_path) / "09_x.ipynb", [bar, WRITES])
     repro.run_notebooks([str(nb)])
     assert json.loads((results / "09_x" / "metrics.json").read_text())["rows"][0]["reproduced"] == 2
     assert (results / "09_x" / "runs.csv").read_text() == "seed,success\n0,0.0\n"
@@ -407,6 +408,7 @@ def test_a_successful_run_replaces_the_committed_results_together(results, tmp_p
     shown = json.loads(nb.read_text())
     assert "_staging-" not in json.dumps(shown), "outputs must name where files end up, not the staging folder"
     assert shown["metadata"]["papermill"]["output_path"] == shown["metadata"]["papermill"]["input_path"] == str(nb)
+    assert "widgets" not in shown["metadata"], "the progress bar's widget state is dropped"
     assert not list(results.glob("_staging-*")) and not list(nb.parent.glob(".*tmp"))
 
 

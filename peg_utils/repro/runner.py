@@ -84,7 +84,8 @@ def _shown(target: Path) -> str:
 
 def _settle_paths(executed: Path, stage: Path, target: Path, path: str) -> None:
     """Outputs name where the files end up, not the run's staging folder (``results/...``, the same on
-    every run), and papermill's record names the notebook, not the temporary copy."""
+    every run), papermill's record names the notebook, not the temporary copy, and the progress bars'
+    widget state (kilobytes of Jupyter metadata that change on every run and show nothing) is dropped."""
     import nbformat
 
     nb = nbformat.read(executed, as_version=4)
@@ -99,6 +100,7 @@ def _settle_paths(executed: Path, stage: Path, target: Path, path: str) -> None:
     record = nb.metadata.get("papermill", {})
     if "output_path" in record:
         record["output_path"] = record.get("input_path", Path(path).name)
+    nb.metadata.pop("widgets", None)
     nbformat.write(nb, executed)
 
 
