@@ -27,7 +27,8 @@ help: ## list the targets
 setup: $(STAMP) ## build .venv from environment.lock (hash-checked) and install peg_utils
 
 # INSTALLER=uv (default) installs environment.lock with uv, itself hash-pinned in bootstrap.lock: the same pins
-# and hashes as pip, in about a tenth of the time. If uv cannot (say, an index folder it cannot read), pip does.
+# and hashes as pip, in about a third of the time. If uv cannot (say, an index folder it cannot read), pip does.
+# --compile-bytecode: pip compiles at install too, and where PYTHONDONTWRITEBYTECODE is set nothing compiles later.
 # INSTALLER=pip uses pip only.
 INSTALLER ?= uv
 PIP := $(PY) -m pip install --quiet --disable-pip-version-check
@@ -35,7 +36,7 @@ PIP := $(PY) -m pip install --quiet --disable-pip-version-check
 NO_FOLDER_NOTES := 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }
 PIP_LOCK := $(PIP) --require-hashes -r environment.lock $(NO_FOLDER_NOTES)
 UV_LOCK := $(PIP) --require-hashes -r bootstrap.lock $(NO_FOLDER_NOTES) && \
-  $(VENV)/bin/uv pip install --quiet --python $(PY) --require-hashes --index-strategy unsafe-best-match \
+  $(VENV)/bin/uv pip install --quiet --python $(PY) --require-hashes --index-strategy unsafe-best-match --compile-bytecode \
     -r environment.lock
 INSTALL_LOCK := $(if $(filter uv,$(INSTALLER)),\
   { $(UV_LOCK) || { echo "uv could not install environment.lock: pip installs it"; $(PIP_LOCK); }; },$(PIP_LOCK))
