@@ -50,18 +50,10 @@ $(STAMP): environment.lock bootstrap.lock pyproject.toml
 lint: $(STAMP) ## ruff (pyproject.toml's rules) over peg_utils/, tests/ and the data scripts
 	$(call timed,lint: ruff check, $(VENV)/bin/ruff check peg_utils tests data)
 
+test: lint test-unit test-notebooks ## lint, unit/property tests, then nbval on the notebooks at PEG_BUDGET=fast
+
 # pytest-xdist workers, one per core by default; TEST_WORKERS=0 runs everything in one process.
 TEST_WORKERS ?= auto
-# The notebooks, longest first (they start at once, and the unit tests fill the workers around them).
-LONGEST_FIRST := $(wildcard notebooks/01_*.ipynb notebooks/03_*.ipynb notebooks/02_*.ipynb)
-NOTEBOOKS_LONGEST_FIRST := $(LONGEST_FIRST) $(filter-out $(LONGEST_FIRST),$(NOTEBOOKS))
-
-# One pytest run: --dist loadscope keeps each notebook's cells, in order, in one worker (one kernel per
-# notebook) and each test module in one worker; --no-loadscope-reorder keeps the order given.
-test: lint $(STAMP) ## lint, then the unit/property tests and nbval on the notebooks (PEG_BUDGET=fast), in one run
-	$(call timed,test: pytest tests and nbval at PEG_BUDGET=fast, \
-	  PEG_BUDGET=fast MPLBACKEND=Agg $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope --no-loadscope-reorder \
-	    --nbval-lax --nbval-current-env $(NOTEBOOKS_LONGEST_FIRST) tests)
 
 test-unit: $(STAMP) ## pytest tests/ only (TEST_WORKERS processes, default one per core)
 	$(call timed,test-unit: pytest tests, $(PY) -m pytest -q -n $(TEST_WORKERS) tests)
