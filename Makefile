@@ -75,12 +75,12 @@ reproduce: $(STAMP) ## run the notebooks at PEG_BUDGET (default full, in place; 
 bench: $(STAMP) ## benchmark learn_graph (speed-up vs the literal loop, memory); writes results/bench.json
 	$(call timed,bench, $(PY) -m peg_utils.bench)
 
+LOCK_COMPILE := /tmp/peg-lock-venv/bin/pip-compile --quiet --generate-hashes --allow-unsafe --strip-extras --no-header
+
 lock: ## recompile environment.lock from requirements.in and bootstrap.lock from bootstrap.in (needs the package index)
 	$(call timed,lock, \
 	  $(PYTHON3) -m venv /tmp/peg-lock-venv && /tmp/peg-lock-venv/bin/pip install --quiet pip-tools && \
-	  for name in environment:requirements bootstrap:bootstrap; do \
-	    /tmp/peg-lock-venv/bin/pip-compile --quiet --generate-hashes --allow-unsafe --strip-extras --no-header \
-	      -o $${name%%:*}.lock $${name##*:}.in || exit 1; done)
+	  $(LOCK_COMPILE) -o environment.lock requirements.in && $(LOCK_COMPILE) -o bootstrap.lock bootstrap.in)
 
 clean: ## remove .venv and caches (never results/ or data/)
 	$(call timed,clean, rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info; \
