@@ -81,7 +81,7 @@ def test_bootstrap_memory_stays_near_its_budget(monkeypatch):
 
     Z = np.random.default_rng(0).normal(size=(1000, 60))
 
-    def peak_bytes(budget):
+    def bootstrap_and_peak(budget):
         monkeypatch.setattr(analysis, "WORK_BYTES", budget)
         tracemalloc.start()
         try:
@@ -90,8 +90,8 @@ def test_bootstrap_memory_stays_near_its_budget(monkeypatch):
         finally:
             tracemalloc.stop()
 
-    boot, peak = peak_bytes(2 * 2**20)
-    unbounded, unbounded_peak = peak_bytes(2**30)
+    boot, peak = bootstrap_and_peak(2 * 2**20)
+    unbounded, unbounded_peak = bootstrap_and_peak(2**30)
     assert boot.present.shape == (200, 60, 60) and np.array_equal(boot.present, unbounded.present)
     assert peak < 10 * 2**20, f"peak {peak / 2**20:.0f} MB"
     assert unbounded_peak > 10 * 2**20, "the bound cannot fail at this size"
