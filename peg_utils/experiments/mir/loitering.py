@@ -19,44 +19,23 @@ layouts, test layouts and settings as the PeGLearn run of that seed (`agents.run
 from __future__ import annotations
 
 import argparse
-import time
+
+import pandas as pd
 
 from peg_utils.io import ROOT
+from peg_utils.stats import paired_difference, t_interval
 
 from . import agents as ma
 from . import experiment as me
+from .centred import run_centred
 
 CACHE = ROOT / "results" / "03_mir_navigation" / "runs_centred"
-
-
-def centred(reward_fn, hi: float):
-    """``reward_fn`` minus ``hi``: the same ordering of states, every state worth at most 0."""
-    def shifted(X):
-        return reward_fn(X) - hi
-    return shifted
-
-
-def run_centred(job: tuple[str, int, me.Config]) -> dict:
-    """Train and evaluate one (algorithm, seed) on the centred PeGLearn reward (module doc); its record."""
-    import torch
-
-    from peg_utils.rl.sb3 import SuccessCurve
-
-    algo, seed, cfg = job
-    torch.set_num_threads(1)
-    res, (lo, hi) = ma.fit_reward(seed, cfg)
-    reward, reward_range = centred(res.reward, hi), (lo - hi, 0.0)
-    steps = cfg.ppo_steps if algo == "PPO" else cfg.td3_steps
-    curve = SuccessCurve(me.MirNavEnv, steps, cfg.curve_points, cfg.curve_episodes, seed=ma.CURVE_SEED)
-    start = time.perf_counter()
-    policy = me.train_agent(algo, reward, reward_range, steps, seed=seed, progress=False, callback=curve,
-                            gamma=cfg.gamma, n_envs=cfg.ppo_envs if algo == "PPO" else cfg.td3_envs,
-                            td3=cfg.td3, ppo=cfg.ppo)
-    seconds = time.perf_counter() - start - curve.seconds
-    episodes = ma.evaluate_episodes(policy, cfg.episodes, reward_fn=reward, reward_range=reward_range,
-                                    gamma=cfg.gamma)
-    return ma.AgentRun(algo, "centred", seed, steps, ma.episodes_success(episodes), curve.points, seconds,
-                       None, res.seconds, reward_range, episodes).record()
+#: The test's rule, fixed before its runs (our target). On the centred minus the PeGLearn success, paired by
+#: seed (same fitted reward, curve and test layouts), with its 95% t-interval over seeds: "supported" when
+#: the interval lies above 0; "not supported" when it lies below 0, or contains 0 with a half-width of at
+#: most NO_GAIN_HALF_WIDTH, unclipped (then the centred agents are shown to do no better); otherwise, or with
+#: fewer than 2 seeds, "inconclusive".
+NO_GAIN_HALF_WIDTH = 0.10
 
 
 def run(cfg: me.Config, algo: str = "TD3", seeds: int | None = None, cache=CACHE, n_jobs: int | None = None,
@@ -67,6 +46,63 @@ def run(cfg: me.Config, algo: str = "TD3", seeds: int | None = None, cache=CACHE
     jobs = [(algo, seed, cfg) for seed in range(cfg.seeds if seeds is None else seeds)]
     records = run_parallel(run_centred, jobs, desc=f"{algo} centred", n_jobs=n_jobs, cache=cache, note=note)
     return [ma.AgentRun.from_record(r) for r in records]
+
+
+def comparison(peglearn: list[ma.AgentRun], centred_runs: list[ma.AgentRun]) -> pd.DataFrame:
+    """Per seed with both runs: the PeGLearn and the centred run's success and outcomes (goal, collision,
+    time-out) on the test layouts, and the centred minus PeGLearn success."""
+    by_seed = {r.seed: r for r in peglearn}
+    rows = []
+    for c in sorted(centred_runs, key=lambda r: r.seed):
+        if c.seed not in by_seed:
+            raise ValueError(f"centred run of seed {c.seed} has no PeGLearn run of that seed to pair with")
+        p = by_seed[c.seed]
+        row = {"seed": c.seed}
+        for name, run in (("peglearn", p), ("centred", c)):
+            row[f"{name}_success"] = run.success.rate
+            row |= {f"{name}_{k.replace('-', '_')}": run.episodes["outcome"].count(k) for k in ma.OUTCOMES}
+        rows.append(row | {"gain": row["centred_success"] - row["peglearn_success"]})
+    return pd.DataFrame(rows).set_index("seed")
+
+
+def verdict(table: pd.DataFrame) -> dict:
+    """The rule above applied to `comparison`: the mean gain, its interval and the verdict."""
+    gain, (lo, hi) = paired_difference(table["gain"])
+    half = t_interval(table["gain"])[1]
+    if len(table) < 2:
+        outcome = "inconclusive"
+    elif lo > 0:
+        outcome = "supported"
+    elif hi < 0 or half <= NO_GAIN_HALF_WIDTH:
+        outcome = "not supported"
+    else:
+        outcome = "inconclusive"
+    return {"gain": round(gain, 3), "ci95": [round(lo, 3), round(hi, 3)], "n_seeds": int(len(table)),
+            "verdict": outcome, "seeds_better": int((table["gain"] > 0).sum()),
+            "time_outs": {name: int(table[f"{name}_time_out"].sum()) for name in ("peglearn", "centred")}}
+
+
+def verdict_text(algo: str, judged: dict, episodes: int) -> str:
+    """The generated sentence of the test's result."""
+    n, lo, hi = judged["n_seeds"], *judged["ci95"]
+    t_p, t_c = judged["time_outs"]["peglearn"], judged["time_outs"]["centred"]
+    reading = {"supported": "waiting that pays explains the time-outs",
+               "not supported": "waiting that pays does not explain the time-outs",
+               "inconclusive": "the seeds are too few or too spread to tell"}[judged["verdict"]]
+    return (f"**Loitering test ({algo}, {n} seeds).** On the centred reward the agents reach the goal "
+            f"{judged['gain']:+.2f} more often than on the PeGLearn reward (95% t-interval over seeds, paired: "
+            f"[{lo:.2f}, {hi:.2f}]; better in {judged['seeds_better']} of {n} seeds), and time out in {t_c} of "
+            f"{n * episodes} test episodes against {t_p}. By the rule fixed before these runs the explanation is "
+            f"**{judged['verdict']}**: {reading}.")
+
+
+def row(algo: str, judged: dict) -> dict:
+    """The test's metrics row (no paper number: a diagnosis of ours)."""
+    return {"key": f"mir_{'offpolicy' if algo == 'TD3' else 'ppo'}_centred_minus_peglearn_success",
+            "label": f"{algo}: success on the centred PeGLearn reward minus on the PeGLearn reward (loitering test; "
+                     "95% t-interval over seeds, paired)",
+            "paper": None, "reproduced": judged["gain"], "unit": "fraction", "ci95": judged["ci95"],
+            "n_seeds": judged["n_seeds"], "ci_over": "seeds", "loitering_verdict": judged["verdict"]}
 
 
 def main(argv=None) -> None:
