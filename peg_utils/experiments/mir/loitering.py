@@ -89,11 +89,11 @@ def verdict_text(algo: str, judged: dict, episodes: int) -> str:
     reading = {"supported": "waiting that pays explains the time-outs",
                "not supported": "waiting that pays does not explain the time-outs",
                "inconclusive": "the seeds are too few or too spread to tell"}[judged["verdict"]]
-    return (f"**Loitering test ({algo}, {n} seeds).** On the centred reward the agents reach the goal "
-            f"{judged['gain']:+.2f} more often than on the PeGLearn reward (95% t-interval over seeds, paired: "
-            f"[{lo:.2f}, {hi:.2f}]; better in {judged['seeds_better']} of {n} seeds), and time out in {t_c} of "
-            f"{n * episodes} test episodes against {t_p}. By the rule fixed before these runs the explanation is "
-            f"**{judged['verdict']}**: {reading}.")
+    return (f"**Loitering test ({algo}, {n} seeds).** Success on the centred reward minus success on the PeGLearn "
+            f"reward: {judged['gain']:+.2f} (95% t-interval over seeds, paired by seed: [{lo:.2f}, {hi:.2f}]; higher "
+            f"in {judged['seeds_better']} of {n} seeds). Time-outs: {t_c} of {n * episodes} test episodes on the "
+            f"centred reward against {t_p} on the PeGLearn reward. By the rule fixed before these runs the "
+            f"explanation is **{judged['verdict']}**: {reading}.")
 
 
 def row(algo: str, judged: dict) -> dict:

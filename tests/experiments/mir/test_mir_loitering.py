@@ -63,6 +63,9 @@ def test_the_loitering_rule_reads_a_gain_a_loss_no_gain_and_too_few_seeds():
     assert judge([1], [9])["verdict"] == "inconclusive"                              # one seed decides nothing
     text = ml.verdict_text("TD3", gain, episodes=10)
     assert "**supported**" in text and "7 of 50" in text and "43" in text
+    row = ml.row("TD3", gain)
+    assert row["key"] == "mir_offpolicy_centred_minus_peglearn_success" and row["loitering_verdict"] == "supported"
+    assert row["reproduced"] == gain["gain"] and row["paper"] is None  # a diagnosis of ours: no paper number
 
 
 def test_a_centred_run_without_its_peglearn_seed_is_refused():
