@@ -263,12 +263,18 @@ def null_inflation_text(rates: Mapping, runs: pd.DataFrame, alpha: float = 0.05)
     return " ".join(lines)
 
 
+def means_with_paper(means: pd.DataFrame) -> pd.DataFrame:
+    """The marginal means per agent (``means``: `marginal_means`) with the paper's mean and SE beside them
+    (columns ``paper_mean``, ``paper_se``)."""
+    return means.assign(paper_mean=pd.Series(PAPER_MEANS), paper_se=PAPER_SE)
+
+
 def means_beside_paper(means: pd.DataFrame) -> tuple[dict, dict]:
-    """The marginal means per agent (``means``: `marginal_means`) beside the paper's, as the series and
-    the SE error bars of a bar chart: ({"ours (simulated)": ..., "paper": ...}, the same keys -> SE)."""
-    series = {"ours (simulated)": means.loc[list(AGENTS), "mean"].to_numpy(),
-              "paper": np.array([PAPER_MEANS[a] for a in AGENTS])}
-    errors = {"ours (simulated)": means.loc[list(AGENTS), "se"].to_numpy(), "paper": np.full(len(AGENTS), PAPER_SE)}
+    """`means_with_paper` as the series and the SE error bars of a bar chart:
+    ({"ours (simulated)": ..., "paper": ...}, the same keys -> SE)."""
+    table = means_with_paper(means).loc[list(AGENTS)]
+    series = {"ours (simulated)": table["mean"].to_numpy(), "paper": table["paper_mean"].to_numpy()}
+    errors = {"ours (simulated)": table["se"].to_numpy(), "paper": table["paper_se"].to_numpy()}
     return series, errors
 
 

@@ -22,14 +22,12 @@ import argparse
 
 import pandas as pd
 
-from peg_utils.io import ROOT
 from peg_utils.stats import paired_difference, t_interval
 
 from . import agents as ma
 from . import experiment as me
 from .centred import run_centred
 
-CACHE = ROOT / "results" / "03_mir_navigation" / "runs_centred"
 #: The test's rule, fixed before its runs (our target). On the centred minus the PeGLearn success, paired by
 #: seed (same fitted reward, curve and test layouts), with its 95% t-interval over seeds: "supported" when
 #: the interval lies above 0; "not supported" when it lies below 0, or contains 0 with a half-width of at
@@ -38,10 +36,14 @@ CACHE = ROOT / "results" / "03_mir_navigation" / "runs_centred"
 NO_GAIN_HALF_WIDTH = 0.10
 
 
-def run(cfg: me.Config, algo: str = "TD3", seeds: int | None = None, cache=CACHE, n_jobs: int | None = None,
+def run(cfg: me.Config, algo: str = "TD3", seeds: int | None = None, cache=None, n_jobs: int | None = None,
         note: dict | None = None) -> list[ma.AgentRun]:
-    """`run_centred` for ``seeds`` (default the Config's) seeds of ``algo``, resumable through ``cache``."""
+    """`run_centred` for ``seeds`` (default the Config's) seeds of ``algo``, resumable through ``cache``
+    (default ``runs_centred/`` beside notebook 03's own runs, `peg_utils.repro.runs_cache`)."""
+    from peg_utils import repro
     from peg_utils.rl.runs import run_parallel
+
+    cache = cache or repro.runs_cache("03_mir_navigation").with_name("runs_centred")
 
     jobs = [(algo, seed, cfg) for seed in range(cfg.seeds if seeds is None else seeds)]
     records = run_parallel(run_centred, jobs, desc=f"{algo} centred", n_jobs=n_jobs, cache=cache, note=note)

@@ -404,3 +404,10 @@ def test_the_marginal_means_are_set_beside_the_papers_in_agent_order():
     np.testing.assert_allclose(series["paper"], [sa.PAPER_MEANS[a] for a in sa.AGENTS])
     np.testing.assert_allclose(errors["ours (simulated)"], [0.03, 0.04, 0.02])
     assert (errors["paper"] == sa.PAPER_SE).all() and errors.keys() == series.keys()
+
+
+def test_the_marginal_means_table_carries_the_papers_mean_and_se_per_agent():
+    means = pd.DataFrame({"mean": [0.6, 0.4, 0.7], "se": [0.02, 0.03, 0.04]}, index=["RH", "PH", "KH"])
+    table = sa.means_with_paper(means)
+    assert table.loc["PH", "paper_mean"] == sa.PAPER_MEANS["PH"] and (table["paper_se"] == sa.PAPER_SE).all()
+    assert table.loc["RH", "mean"] == 0.6  # ours untouched
