@@ -34,6 +34,9 @@ from .centred import run_centred
 #: most NO_GAIN_HALF_WIDTH, unclipped (then the centred agents are shown to do no better); otherwise, or with
 #: fewer than 2 seeds, "inconclusive".
 NO_GAIN_HALF_WIDTH = 0.10
+#: A run "fails" below this success on the test layouts. Chosen after these runs had been seen, for
+#: `seed_pattern` only (a description of the seeds, not part of the rule above): half the test layouts.
+FAILED_BELOW = 0.5
 
 
 def run(cfg: me.Config, algo: str = "TD3", seeds: int | None = None, cache=None, n_jobs: int | None = None,
@@ -96,6 +99,35 @@ def verdict_text(algo: str, judged: dict, episodes: int) -> str:
             f"in {judged['seeds_better']} of {n} seeds). Time-outs: {t_c} of {n * episodes} test episodes on the "
             f"centred reward against {t_p} on the PeGLearn reward. By the rule fixed before these runs the "
             f"explanation is **{judged['verdict']}**: {reading}.")
+
+
+def seed_pattern(table: pd.DataFrame, episodes: int) -> dict:
+    """What `verdict` does not ask: the seeds that fail on the PeGLearn reward (success below
+    FAILED_BELOW), how many of them fail on the centred reward too, and those centred runs' time-outs."""
+    failed = table[table["peglearn_success"] < FAILED_BELOW]
+    both = failed[failed["centred_success"] < FAILED_BELOW]
+    time_outs = both["centred_time_out"]
+    return {"seeds_failing_peglearn": [int(s) for s in failed.index], "failing_centred_too": int(len(both)),
+            "centred_time_outs": [int(time_outs.min()), int(time_outs.max())] if len(both) else None,
+            "n_seeds": int(len(table)), "episodes": int(episodes)}
+
+
+def seed_pattern_text(pattern: dict) -> str:
+    """The generated sentence of `seed_pattern`, saying that its threshold came after the data."""
+    failed, both = pattern["seeds_failing_peglearn"], pattern["failing_centred_too"]
+    if not failed:
+        return (f"**Per seed** (read after the runs were seen): no seed falls below {FAILED_BELOW:.0%} success on the "
+                "PeGLearn reward, so there are no failing seeds to compare.")
+    lead = (f"**Per seed** (read after the runs were seen, with a threshold chosen then: success below "
+            f"{FAILED_BELOW:.0%}): {len(failed)} of {pattern['n_seeds']} seeds fail on the PeGLearn reward (seeds "
+            f"{', '.join(map(str, failed))}); {both} of them fail on the centred reward too")
+    if not both:
+        return lead + ", so for these seeds the centred reward turned failures into successes."
+    lo, hi = pattern["centred_time_outs"]
+    span = f"{lo}" if lo == hi else f"{lo} to {hi}"
+    return (lead + f", and there still time out in {span} of {pattern['episodes']} test episodes although waiting "
+            "now costs. Where that holds, the failures point to the seed's exploration, not to a survival bonus; "
+            "the rule above, fixed before the runs, stays the test's verdict.")
 
 
 def row(algo: str, judged: dict) -> dict:

@@ -66,7 +66,7 @@ def episodes_table(runs: list[AgentRun]) -> pd.DataFrame:
     return table[first + [c for c in table.columns if c not in first]]
 
 
-def _plan_keys(cfg: me.Config, agents=AGENTS) -> set[str]:
+def plan_keys(cfg: me.Config, agents=AGENTS) -> set[str]:
     """The record names (`rl.runs.job_key`) of the runs of ``cfg``'s plan under today's code."""
     from peg_utils.rl.runs import code_hash, job_key
 
@@ -81,15 +81,16 @@ def records_provenance(cache, cfg: me.Config, agents=AGENTS) -> dict:
 
     from peg_utils.rl.runs import load_record
 
-    keys = _plan_keys(cfg, agents)
+    keys = plan_keys(cfg, agents)
     records = [load_record(p) for p in sorted(Path(cache).glob("*.json"))]
     mine = [r for r in records if r["key"] in keys]
     return {"runs": len(mine), "invocations": len({r["call_started"] for r in mine}),
             "commits": sorted({str(r.get("commit")) for r in mine}), "other": len(records) - len(mine)}
 
 
-def earlier_runs(cache, cfg: me.Config, agents=AGENTS) -> pd.DataFrame:
-    """The records in ``cache`` that are not of ``cfg``'s plan (earlier budgets, settings or code), one
+def earlier_runs(cache, cfg: me.Config, agents=AGENTS, besides: set[str] = frozenset()) -> pd.DataFrame:
+    """The records in ``cache`` that are not of ``cfg``'s plan nor named in ``besides`` (record names of
+    runs shown elsewhere, e.g. `paper_budget`'s: so the rest are earlier budgets, settings or code), one
     row per (agent, steps, envs, commit): their seeds and mean success with the 95% t-interval over seeds,
     read from the records themselves, so a change of budget or setting can be compared with today's runs."""
     import re
@@ -97,7 +98,7 @@ def earlier_runs(cache, cfg: me.Config, agents=AGENTS) -> pd.DataFrame:
 
     from peg_utils.rl.runs import load_record
 
-    keys = _plan_keys(cfg, agents)
+    keys = plan_keys(cfg, agents) | set(besides)
     groups: dict = {}
     for path in sorted(Path(cache).glob("*.json")):
         record = load_record(path)

@@ -72,3 +72,17 @@ def test_a_centred_run_without_its_peglearn_seed_is_refused():
     peglearn, centred_runs = _pairs([1, 2], [8, 9, 7])
     with pytest.raises(ValueError, match="seed 2 has no PeGLearn run"):
         ml.comparison(peglearn, centred_runs)
+
+
+def test_the_per_seed_pattern_names_the_seeds_that_fail_on_both_rewards_and_their_time_outs():
+    table = ml.comparison(*_pairs([0, 9, 1, 0, 8], [0, 9, 9, 1, 7]))
+    pattern = ml.seed_pattern(table, episodes=10)
+    assert pattern["seeds_failing_peglearn"] == [0, 2, 3] and pattern["failing_centred_too"] == 2
+    assert pattern["centred_time_outs"] == [9, 10]            # seed 3: 1 goal, 9 time-outs; seed 0: 10
+    text = ml.seed_pattern_text(pattern)
+    assert "3 of 5 seeds fail on the PeGLearn reward (seeds 0, 2, 3)" in text
+    assert "2 of them fail on the centred reward too" in text and "9 to 10 of 10" in text
+    assert "after the runs were seen" in text
+    rescued = ml.seed_pattern(ml.comparison(*_pairs([0, 1], [9, 8])), episodes=10)
+    assert rescued["failing_centred_too"] == 0 and "turned failures into successes" in ml.seed_pattern_text(rescued)
+    assert "no failing seeds" in ml.seed_pattern_text(ml.seed_pattern(ml.comparison(*_pairs([9], [9])), 10))

@@ -1,0 +1,135 @@
+"""Notebook 03's PPO agents at the paper's budget (3e6 env steps), beside the full budget's.
+
+The paper trains PPO for 3e6 steps. The full budget (1.6M steps) keeps notebook 03's own runs within a
+sitting; the budget rule (`report.budget_verdicts`) says whether its curves have levelled off by then.
+The paper-budget runs are the same jobs (`agents.run_record`) under the ``paper`` Config, run by one resumable command,
+``python -m peg_utils.experiments.mir.paper_budget`` (one record per run under ``results/03_mir_navigation/runs/``,
+beside the full budget's: a record's name holds its Config). Notebook 03 reads whichever of their records are
+there and trains none of them, so its own run time does not grow. TD3 at 3e6 steps (about 3.4 h per run at
+today's speed) is not run here.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import pandas as pd
+
+from peg_utils.repro.summary import verdict
+from peg_utils.rl.runs import load_record
+
+from . import experiment as me
+from . import report as mr
+from . import runs as mruns
+from .agents import AgentRun, plan, run_record
+
+#: The agents run at the paper's budget.
+AGENTS = (("PPO", "expert"), ("PPO", "peglearn"))
+
+
+def recorded(cache, cfg: me.Config | None = None) -> list[AgentRun]:
+    """The runs of the paper budget's plan (`AGENTS`) whose records are in ``cache``, in plan order by
+    agent and seed; none is trained here."""
+    from pathlib import Path
+
+    cfg = cfg or me.config("paper")
+    wanted = mruns.plan_keys(cfg, AGENTS)
+    found = [load_record(p) for p in sorted(Path(cache).glob("*.json"))]
+    runs = [AgentRun.from_record(r["result"]) for r in found if r["key"] in wanted]
+    return sorted(runs, key=lambda r: (r.agent, r.seed))
+
+
+def table(longer: list[AgentRun], summary: pd.DataFrame, cfg: me.Config) -> pd.DataFrame:
+    """Per agent with paper-budget runs: their success over seeds (95% t-interval over seeds), the
+    budget rule on their mean curve, and the same agent's success at ``cfg``'s budget (``summary``)."""
+    if not longer:
+        return pd.DataFrame()
+    here = mruns.success_summary(longer)
+    rule = mr.budget_verdicts(mruns.curves(longer))
+    rows = []
+    for agent, s in here.iterrows():
+        now = summary.loc[agent]
+        rows.append({"agent": agent, "steps": int(rule.loc[agent, "steps"]), "n_seeds": int(s.n_seeds),
+                     "success": round(float(s.success), 3), "ci_lo": round(float(s.ci_lo), 3),
+                     "ci_hi": round(float(s.ci_hi), 3), "half_width": round(float(s.half_width), 3),
+                     "per_seed": s.per_seed, "rise_last_30pct": rule.loc[agent, "rise_last_30pct"],
+                     "plateaued": bool(rule.loc[agent, "plateaued"]), "success_budget": round(float(now.success), 3),
+                     "steps_budget": cfg.ppo_steps if agent.startswith("PPO") else cfg.td3_steps})
+    return pd.DataFrame(rows).set_index("agent")
+
+
+def difference(longer_table: pd.DataFrame) -> dict | None:
+    """PPO PeGLearn minus expert at the paper's budget (`report.difference`: Welch 95% interval over
+    seeds), beside the paper's; None unless both agents have at least 2 seeds."""
+    agents = [f"PPO_{kind}" for kind in ("peglearn", "expert")]
+    if not set(agents) <= set(longer_table.index) or (longer_table.loc[agents, "n_seeds"] < 2).any():
+        return None
+    ours, ci = mr.difference(longer_table.loc[agents[0], "per_seed"], longer_table.loc[agents[1], "per_seed"])
+    return {"ours": round(ours, 3), "ci95": [round(ci[0], 3), round(ci[1], 3)],
+            "paper": round(mr.PAPER[agents[0]] - mr.PAPER[agents[1]], 3)}
+
+
+def text(longer_table: pd.DataFrame, diff: dict | None, planned_seeds: int) -> str:
+    """The generated reading of `table` and `difference`, every number from them."""
+    if longer_table.empty:
+        return ("No paper-budget runs are recorded yet (`python -m peg_utils.experiments.mir.paper_budget` "
+                "runs them).")
+    lines = []
+    for agent, row in longer_table.iterrows():
+        said = verdict(mr.PAPER[agent], row.success, ci95=[row.ci_lo, row.ci_hi], unit="fraction",
+                          half_width=float(row.half_width))
+        state = "has plateaued" if row.plateaued else "is still rising"
+        lines.append(f"- **{mr.LABELS[agent]}, {row.steps:,} steps**: {row.success:.2f} [{row.ci_lo:.2f}, "
+                     f"{row.ci_hi:.2f}] over {row.n_seeds} of {planned_seeds} planned seeds (per seed {row.per_seed}; "
+                     f"{row.success_budget:.2f} at {row.steps_budget:,} steps). The last 30% of training changed its "
+                     f"mean curve by {row.rise_last_30pct:+.2f}, so it {state} (rule: change < {mr.PLATEAU_TOL}). "
+                     f"The paper's {mr.PAPER[agent]:.2f} is {mr.READING[said]}.")
+    if diff is not None:
+        lo, hi = diff["ci95"]
+        said = verdict(diff["paper"], diff["ours"], ci95=[lo, hi], unit="fraction")
+        lines.append(f"- **PPO, PeGLearn minus expert at the paper's budget**: {diff['ours']:+.2f} [{lo:+.2f}, "
+                     f"{hi:+.2f}] (Welch 95% interval over seeds) against the paper's {diff['paper']:+.2f}, which is "
+                     f"{mr.READING[said]}.")
+    return "\n".join(lines)
+
+
+def rows(longer_table: pd.DataFrame, diff: dict | None, cfg: me.Config) -> list[dict]:
+    """The paper-budget rows of metrics.json, beside the paper's numbers (none when nothing is recorded)."""
+    out = []
+    for agent, row in longer_table.iterrows():
+        out.append({"key": f"mir_ppo_paper_budget_success_{agent.split('_')[1]}",
+                    "label": f"{mr.LABELS[agent]} ({row.steps:,} steps, the paper's budget): success, mean over "
+                             f"{row.n_seeds} seeds (95% t-interval over seeds)",
+                    "paper": mr.PAPER[agent], "reproduced": row.success, "unit": "fraction", "n": cfg.episodes,
+                    "ci95": [row.ci_lo, row.ci_hi], "half_width": row.half_width, "n_seeds": row.n_seeds,
+                    "ci_over": "seeds", "n_test_layouts": cfg.episodes, "per_seed": row.per_seed,
+                    "plateaued": row.plateaued})
+    if diff is not None:
+        out.append({"key": "mir_ppo_paper_budget_difference_peglearn_expert",
+                    "label": "PPO at the paper's budget: PeGLearn minus expert success (Welch 95% interval over seeds)",
+                    "paper": diff["paper"], "reproduced": diff["ours"], "unit": "fraction", "ci95": diff["ci95"],
+                    "n_seeds": int(longer_table["n_seeds"].min()), "ci_over": "seeds"})
+    return out
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n-jobs", type=int, default=None, help="parallel runs (default: one per core)")
+    args = parser.parse_args(argv)
+    import os
+
+    from peg_utils import repro
+
+    os.environ["PEG_BUDGET"] = "full"  # the records sit beside the full budget's runs, committed with them
+    from peg_utils.rl.runs import run_parallel
+
+    cfg = me.config("paper")
+    jobs = sorted(plan(cfg, AGENTS), key=lambda j: (j[2], j[1]))  # expert and PeGLearn interleaved by seed
+    run_parallel(run_record, jobs, desc="PPO at 3e6 steps", n_jobs=args.n_jobs,
+                 cache=repro.runs_cache("03_mir_navigation"), note={"commit": repro.stamp_commit()})
+    for run in recorded(repro.runs_cache("03_mir_navigation"), cfg):
+        print(run.agent, run.seed, run.success.rate)
+
+
+if __name__ == "__main__":
+    main()

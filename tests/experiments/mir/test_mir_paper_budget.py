@@ -1,0 +1,90 @@
+"""The PPO runs at the paper's 3e6-step budget: read from their records only, the budget rule on their curves,
+their rows beside the paper's numbers, and left out of the "earlier runs" they are not."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from peg_utils.experiments.mir import experiment as me
+from peg_utils.experiments.mir import paper_budget as pb
+from peg_utils.experiments.mir import runs as mruns
+from peg_utils.experiments.mir.agents import AgentRun, plan, run_record
+from peg_utils.rl.runs import code_hash, job_key
+from peg_utils.rl.sb3 import SuccessRate
+
+PAPER_CFG = me.config("paper")
+
+
+def _write(folder, name, item, rate, curve):
+    key = job_key(run_record, item, code_hash(run_record.__module__))
+    run = AgentRun(item[0], item[1], item[2], PAPER_CFG.ppo_steps, SuccessRate(int(rate * 100), 100, rate, (0.0, 1.0)),
+                   curve, 1.0)
+    (folder / f"{name}.json").write_text(json.dumps({"key": key, "item": repr(item), "commit": "ccc",
+                                                     "result": run.record()}))
+    return key
+
+
+def _curve(values):
+    return [(300_000 * (k + 1), v) for k, v in enumerate(values)]
+
+
+@pytest.fixture
+def folder(tmp_path):
+    flat, rising = _curve([0.5, 0.6, 0.7, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8]), _curve([0.1] * 7 + [0.5] * 3)
+    keys = set()
+    for item in plan(PAPER_CFG, pb.AGENTS):
+        _, kind, seed, _ = item
+        if seed < 3:
+            keys.add(_write(tmp_path, f"{kind}{seed}", item, 0.8 if kind == "expert" else 0.7 + 0.05 * seed,
+                            flat if kind == "expert" else rising))
+    td3_item = plan(PAPER_CFG)[0]                           # a TD3 paper-budget record: not one of pb.AGENTS
+    _write(tmp_path, "td3", td3_item, 0.5, flat)
+    return tmp_path, keys
+
+
+def test_only_the_ppo_records_of_the_paper_plan_are_read(folder):
+    path, _ = folder
+    runs = pb.recorded(path)
+    assert [(r.agent, r.seed) for r in runs] == [("PPO_expert", s) for s in range(3)] + \
+        [("PPO_peglearn", s) for s in range(3)]
+    assert pb.recorded(path, me.config("full")) == []          # another budget's plan names other records
+
+
+def test_the_table_applies_the_budget_rule_to_the_paper_budgets_curves(folder):
+    path, _ = folder
+    summary = pd.DataFrame({"success": [0.84, 0.84]}, index=["PPO_expert", "PPO_peglearn"])
+    table = pb.table(pb.recorded(path), summary, me.config("full"))
+    assert table.loc["PPO_expert", "plateaued"] and not table.loc["PPO_peglearn", "plateaued"]
+    assert table.loc["PPO_peglearn", "rise_last_30pct"] == pytest.approx(0.4)
+    assert table.loc["PPO_expert", "success"] == pytest.approx(0.8) and table.loc["PPO_expert", "n_seeds"] == 3
+    assert table.loc["PPO_expert", "steps_budget"] == 1_600_000 and table.loc["PPO_expert", "steps"] == 3_000_000
+    diff = pb.difference(table)
+    assert diff["ours"] == pytest.approx(-0.05) and diff["paper"] == pytest.approx(-0.02)
+    assert diff["ci95"][0] < diff["ours"] < diff["ci95"][1]
+    text = pb.text(table, diff, planned_seeds=5).splitlines()
+    assert "3,000,000 steps" in text[0] and "3 of 5 planned seeds" in text[0] and "has plateaued" in text[0]
+    assert "is still rising" in text[1] and text[2].startswith("- **PPO, PeGLearn minus expert at the paper's budget")
+    rows = pb.rows(table, diff, PAPER_CFG)
+    assert [r["key"] for r in rows] == ["mir_ppo_paper_budget_success_expert", "mir_ppo_paper_budget_success_peglearn",
+                                        "mir_ppo_paper_budget_difference_peglearn_expert"]
+    assert rows[0]["paper"] == pytest.approx(0.81) and rows[1]["paper"] == pytest.approx(0.79)
+
+
+def test_one_arm_or_one_seed_gives_no_difference_and_no_records_say_so(folder):
+    path, _ = folder
+    summary = pd.DataFrame({"success": [0.84, 0.84]}, index=["PPO_expert", "PPO_peglearn"])
+    experts = [r for r in pb.recorded(path) if r.reward_kind == "expert"]
+    assert pb.difference(pb.table(experts, summary, me.config("full"))) is None
+    assert pb.difference(pb.table(pb.recorded(path)[:1] + pb.recorded(path)[3:4], summary,
+                                  me.config("full"))) is None
+    empty = pb.table([], summary, me.config("full"))
+    assert empty.empty and pb.rows(empty, None, PAPER_CFG) == [] and "No paper-budget runs" in pb.text(empty, None, 5)
+
+
+def test_earlier_runs_leave_out_the_records_shown_at_the_paper_budget(folder):
+    path, keys = folder
+    full = me.config("full")
+    assert set(mruns.earlier_runs(path, full).steps) == {3_000_000}     # the control: without besides they count
+    left = mruns.earlier_runs(path, full, besides=keys)
+    assert left.agent.tolist() == ["TD3_expert"]
