@@ -122,3 +122,11 @@ def stratified_bootstrap(statistic, arms, n_resamples: int = 2000, seed: int = 0
     draws = [statistic(*(a[rng.integers(0, a.size, a.size)] for a in arms)) for _ in range(int(n_resamples))]
     lo, hi = np.percentile(draws, [50 * (1 - LEVEL), 50 * (1 + LEVEL)])
     return float(statistic(*arms)), [float(lo), float(hi)]
+
+
+def fisher_exact_p(k1: int, n1: int, k2: int, n2: int) -> float:
+    """Two-sided Fisher exact p-value that ``k1`` of ``n1`` and ``k2`` of ``n2`` (e.g. seeds that learned
+    the task, on two machines) come from one share."""
+    from scipy.stats import fisher_exact
+
+    return float(fisher_exact([[k1, n1 - k1], [k2, n2 - k2]])[1])

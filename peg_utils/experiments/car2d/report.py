@@ -275,3 +275,49 @@ def metrics_rows(cmp: dict, matches_user: bool, contrast: dict, controls: pd.Dat
                      "half_width": round(float(s.half_width), 4), "n_seeds": int(s.n_seeds),
                      "seeds_learned": int(s.seeds_learned), "ci_over": "seeds", "per_seed": s.per_seed})
     return rows
+
+
+#: The 3-seed full run of notebook 02 made on another CPU (its runs.csv with ``cpu``, ``commit``, ``timesteps``).
+ARCHIVE_OTHER_CPU = "archive_3_seeds_xeon_runs.csv"
+
+
+def across_machines(archive: pd.DataFrame, runs: pd.DataFrame, timesteps: int) -> pd.DataFrame:
+    """Per (DAG, seed) run both in ``archive`` (an earlier run's runs.csv, with its ``cpu``, ``commit`` and
+    ``timesteps``) and in ``runs`` (this run's, trained ``timesteps`` steps): success and the fitted reward's
+    demonstrated range, then and now. Empty when the two budgets differ (nothing to compare)."""
+    keys = ["dag", "seed"]
+    if (archive.timesteps != timesteps).any():
+        return pd.DataFrame()
+    both = archive.merge(runs, on=keys, suffixes=("_then", "_now"))
+    cols = [f"{c}_{when}" for c in ("success", "reward_lo", "reward_hi") for when in ("then", "now")]
+    return both[keys + cols].assign(range_moved=(both.reward_lo_now - both.reward_lo_then).abs()
+                                    .combine((both.reward_hi_now - both.reward_hi_then).abs(), max).round(3))
+
+
+def across_machines_text(table: pd.DataFrame, then: dict, now: dict) -> str:
+    """The generated reading of `across_machines`: ``then`` and ``now`` name each run's ``cpu`` and
+    ``commit``. Each seed's outcome then and now, how far its reward's range moved, and whether the
+    share of seeds that learn moved (Fisher's exact test)."""
+    from peg_utils.stats import fisher_exact_p
+
+    if table.empty:
+        return "**Across machines.** The archived runs trained another budget's steps: nothing to compare here."
+    per = "; ".join(f"{LABELS[dag]} " + ", ".join(f"{r.success_then:.2f} -> {r.success_now:.2f}"
+                                                   for r in rows.itertuples())
+                    for dag, rows in table.groupby("dag", sort=False))
+    learned = {w: int((table[f"success_{w}"] >= LEARNED_RATE).sum()) for w in ("then", "now")}
+    flipped = int(((table.success_then >= LEARNED_RATE) != (table.success_now >= LEARNED_RATE)).sum())
+    n, moved = len(table), float(table.range_moved.max())
+    p = fisher_exact_p(learned["then"], n, learned["now"], n)
+    text = (f"**Across machines.** Seeds {', '.join(map(str, sorted(table.seed.unique())))} were first run at commit "
+            f"{then['commit']} on {then['cpu']!r} (`results/02_car2d/{ARCHIVE_OTHER_CPU}`) and now at {now['commit']} "
+            f"on {now['cpu']!r}, with the same per-run settings. Success then -> now, per seed: {per}. The fitted "
+            f"rewards' demonstrated ranges moved by up to {moved:.3f} (a seeded fit repeats exactly on one machine: "
+            f"`tests/test_rewards.py`), and {flipped} of {n} runs changed between learning the task and not. ")
+    if flipped:
+        text += ("So a seed's outcome is not reproducible across machines"
+                 + (" (the code around the runs changed between the two commits too, so not every flip is shown to "
+                    "come from the CPU)" if then["commit"] != now["commit"] else "") + ". ")
+    return text + (f"What we report is the share of seeds that learn: {learned['then']} of {n} then, "
+                   f"{learned['now']} of {n} now (Fisher's exact test p = {p:.2f}"
+                   + (": no evidence that the share moved)." if p >= 0.05 else ": the share moved).")).strip()
