@@ -59,10 +59,12 @@ test-unit: $(STAMP) ## pytest tests/ only (TEST_WORKERS processes, default one p
 	$(call timed,test-unit: pytest tests, $(PY) -m pytest -q -n $(TEST_WORKERS) tests)
 
 # --dist loadscope keeps each notebook's cells, in order, in one worker (one kernel per notebook).
+# PEG_JOBS=1: a notebook's own training jobs run in its kernel, as the workers already fill the cores
+# (no joblib workers to start per notebook: 164 s against 177 s, median of 3 runs each, in turn, beside two MiR runs).
 test-notebooks: $(STAMP) ## nbval over notebooks/*.ipynb at PEG_BUDGET=fast (one notebook per worker)
 	$(call timed,test-notebooks: nbval at PEG_BUDGET=fast, \
 	  if [ -z "$(NOTEBOOKS)" ]; then echo "no notebooks yet: nothing to check"; \
-	  else PEG_BUDGET=fast MPLBACKEND=Agg $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope \
+	  else PEG_BUDGET=fast PEG_JOBS=1 MPLBACKEND=Agg $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope \
 	         --nbval-lax --nbval-current-env $(NOTEBOOKS); fi)
 
 reproduce: $(STAMP) ## run the notebooks at PEG_BUDGET (default full, in place; refuses uncommitted code); results/summary.md, claims.md, README table

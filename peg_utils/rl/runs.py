@@ -1,7 +1,9 @@
 """Independent runs (seeds, layouts, agents): executing them in parallel, and their success over seeds.
 
 `run_parallel(fn, items)` calls ``fn(item)`` for every item and returns the results in the order of
-``items``. Locally it uses joblib's loky backend with one worker per core. With a Dask scheduler
+``items``. Locally it uses joblib's loky backend with one worker per core, or ``$PEG_JOBS`` workers
+(``PEG_JOBS=1`` runs the jobs one after the other in the calling process: what `make test-notebooks`
+does, where pytest-xdist already runs one notebook per core). With a Dask scheduler
 address (argument ``scheduler`` or the environment variable ``PEG_DASK_SCHEDULER``, e.g.
 ``tcp://10.0.0.5:8786``) each call is a task on that cluster (``Client.submit``: every task goes to
 the cluster's workers, however few), with no change to the code that calls it; a task whose worker
@@ -33,6 +35,8 @@ SCHEDULER_VARIABLE = "PEG_DASK_SCHEDULER"
 #: Seconds to wait for the next result before reporting the jobs still running (env ``PEG_JOB_TIMEOUT``):
 #: far above the longest job here (a MiR agent at the paper's 3e6 steps, about 3 h), so it only ends a hang.
 TIMEOUT_VARIABLE, DEFAULT_TIMEOUT_S = "PEG_JOB_TIMEOUT", 12 * 3600.0
+#: Local workers when a call gives no ``n_jobs`` (default: every core).
+JOBS_VARIABLE = "PEG_JOBS"
 
 
 class JobError(RuntimeError):
@@ -186,7 +190,8 @@ def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int 
     items : the arguments, one call each
     desc : label of the progress bar (`peg_utils.progress`: live, or one final line in a saved notebook)
         and of the jobs in errors
-    n_jobs : local workers (default: every core); ignored on a Dask cluster, which uses all its workers
+    n_jobs : local workers (default: ``$PEG_JOBS``, else every core); ignored on a Dask cluster, which uses
+        all its workers
     scheduler : Dask scheduler address (or cluster object); default ``$PEG_DASK_SCHEDULER``; empty or None
         runs locally
     progress : show the progress bar
@@ -213,8 +218,7 @@ def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int 
 
     items = list(items)
     scheduler = scheduler if scheduler is not None else os.environ.get(SCHEDULER_VARIABLE)
-    if n_jobs is not None and (int(n_jobs) != n_jobs or n_jobs < 1):
-        raise ValueError(f"n_jobs must be a positive integer, got {n_jobs}")
+    n_jobs = _workers(n_jobs)
     limit = _timeout(timeout)
     if note is not None and cache is None:
         raise ValueError("note is written into the cache's records: pass cache too")
@@ -222,8 +226,7 @@ def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int 
         return _run_cached(fn, items, Path(cache), desc, n_jobs, scheduler, progress, limit, note or {})
     if scheduler:
         return _run_on_cluster(fn, items, scheduler, desc, progress, limit)
-    workers = int(n_jobs or os.cpu_count() or 1)
-    out = Parallel(n_jobs=workers, return_as="generator", timeout=limit if workers > 1 else None)(
+    out = Parallel(n_jobs=n_jobs, return_as="generator", timeout=limit if n_jobs > 1 else None)(
         delayed(fn)(item) for item in items)
     with _quiet_worker_restarts():
         return list(bar(out, total=len(items), desc=desc, unit="runs", disable=not progress))
@@ -259,6 +262,19 @@ def load_record(path: Path) -> dict:
     return record
 
 
+def _workers(n_jobs) -> int:
+    """Local workers: ``n_jobs``, else ``$PEG_JOBS``, else every core; a clear error for anything but a
+    positive integer."""
+    if n_jobs is None and os.environ.get(JOBS_VARIABLE):
+        text = os.environ[JOBS_VARIABLE]
+        if not text.isdigit() or int(text) < 1:
+            raise ValueError(f"{JOBS_VARIABLE} must be a positive integer, got {text!r}")
+        n_jobs = int(text)
+    if n_jobs is not None and (int(n_jobs) != n_jobs or n_jobs < 1):
+        raise ValueError(f"n_jobs must be a positive integer, got {n_jobs}")
+    return int(n_jobs or os.cpu_count() or 1)
+
+
 def _run_cached(fn: Callable, items: list, cache: Path, desc: str, n_jobs, scheduler, progress: bool,
                 limit: float, note: dict) -> list:
     """`run_parallel` with a folder of finished jobs (its ``cache`` parameter)."""
@@ -285,8 +301,7 @@ def _run_cached(fn: Callable, items: list, cache: Path, desc: str, n_jobs, sched
         finished = ((todo[k][0], result) for k, result in
                     _cluster_results(fn, [item for _, item in todo], scheduler, desc, progress, limit))
     else:
-        workers = int(n_jobs or os.cpu_count() or 1)
-        jobs = Parallel(n_jobs=workers, return_as="generator_unordered", timeout=limit if workers > 1 else None)
+        jobs = Parallel(n_jobs=n_jobs, return_as="generator_unordered", timeout=limit if n_jobs > 1 else None)
         finished = bar(jobs(delayed(functools.partial(_numbered, fn))(pair) for pair in todo),
                        total=len(todo), desc=desc, unit="runs", disable=not progress)
     with _quiet_worker_restarts():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from peg_utils.rl.runs import SCHEDULER_VARIABLE, JobError, run_parallel, seed_summary
+from peg_utils.rl.runs import JOBS_VARIABLE, SCHEDULER_VARIABLE, JobError, run_parallel, seed_summary
 from peg_utils.stats import rate_interval
 
 
@@ -22,6 +22,26 @@ def test_local_runs_return_results_in_input_order(monkeypatch):
     assert run_parallel(square, [3, 1, 2], n_jobs=2, progress=False) == [9, 1, 4]
     with pytest.raises(ValueError, match="n_jobs"):
         run_parallel(square, [1], n_jobs=0)
+
+
+def pid_of(_):
+    import os
+
+    return os.getpid()
+
+
+def test_peg_jobs_1_runs_every_job_in_the_calling_process_and_a_bad_value_is_named(monkeypatch):
+    import os
+
+    monkeypatch.delenv(SCHEDULER_VARIABLE, raising=False)
+    monkeypatch.setenv(JOBS_VARIABLE, "1")
+    assert set(run_parallel(pid_of, range(3), progress=False)) == {os.getpid()}
+    monkeypatch.setenv(JOBS_VARIABLE, "2")   # the control: two workers are other processes
+    assert os.getpid() not in run_parallel(pid_of, range(4), progress=False)
+    assert set(run_parallel(pid_of, range(2), n_jobs=1, progress=False)) == {os.getpid()}  # n_jobs wins
+    monkeypatch.setenv(JOBS_VARIABLE, "two")
+    with pytest.raises(ValueError, match="PEG_JOBS must be a positive integer, got 'two'"):
+        run_parallel(square, [1], progress=False)
 
 
 def test_the_same_calls_run_on_a_dask_cluster_named_by_the_environment(monkeypatch):

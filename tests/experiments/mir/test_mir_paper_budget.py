@@ -14,10 +14,11 @@ from peg_utils.rl.runs import code_hash, job_key
 from peg_utils.rl.sb3 import SuccessRate
 
 PAPER_CFG = me.config("paper")
+CODE = code_hash(run_record.__module__)
 
 
 def _write(folder, name, item, rate, curve):
-    key = job_key(run_record, item, code_hash(run_record.__module__))
+    key = job_key(run_record, item, CODE)
     run = AgentRun(item[0], item[1], item[2], PAPER_CFG.ppo_steps, SuccessRate(int(rate * 100), 100, rate, (0.0, 1.0)),
                    curve, 1.0)
     (folder / f"{name}.json").write_text(json.dumps({"key": key, "item": repr(item), "commit": "ccc",
