@@ -5,8 +5,8 @@ sitting; the budget rule (`report.budget_verdicts`) says whether its curves have
 The paper-budget runs are the same jobs (`agents.run_record`) under the ``paper`` Config, run by one resumable command,
 ``python -m peg_utils.experiments.mir.paper_budget`` (one record per run under ``results/03_mir_navigation/runs/``,
 beside the full budget's: a record's name holds its Config). Notebook 03 reads whichever of their records are
-there and trains none of them, so its own run time does not grow. TD3 at 3e6 steps (about 3.4 h per run at
-today's speed) is not run here.
+there and trains none of them, so its own run time does not grow. TD3 at 3e6 steps is not run here
+(`text` says what it would cost at the measured speed).
 """
 
 from __future__ import annotations
@@ -67,6 +67,16 @@ def difference(longer_table: pd.DataFrame) -> dict | None:
     ours, ci = mr.difference(longer_table.loc[agents[0], "per_seed"], longer_table.loc[agents[1], "per_seed"])
     return {"ours": round(ours, 3), "ci95": [round(ci[0], 3), round(ci[1], 3)],
             "paper": round(mr.PAPER[agents[0]] - mr.PAPER[agents[1]], 3)}
+
+
+def td3_cost_text(td3_steps_per_s: float, cfg: me.Config | None = None) -> str:
+    """What the TD3 agents would cost at the paper's budget, at ``td3_steps_per_s`` per run."""
+    cfg = cfg or me.config("paper")
+    hours = cfg.td3_steps / td3_steps_per_s / 3600
+    runs = 2 * cfg.seeds
+    return (f"- **TD3 at {cfg.td3_steps:,} steps** is not run: at {td3_steps_per_s:,.0f} steps/s per run (this "
+            f"budget's runs) that is {hours:.1f} h per run, {hours * runs:.0f} CPU-hours for {cfg.seeds} seeds of "
+            f"both rewards.")
 
 
 def text(longer_table: pd.DataFrame, diff: dict | None, planned_seeds: int) -> str:

@@ -89,3 +89,10 @@ def test_earlier_runs_leave_out_the_records_shown_at_the_paper_budget(folder):
     assert set(mruns.earlier_runs(path, full).steps) == {3_000_000}     # the control: without besides they count
     left = mruns.earlier_runs(path, full, besides=keys)
     assert left.agent.tolist() == ["TD3_expert"]
+
+
+def test_the_td3_cost_is_computed_from_the_measured_speed():
+    text = pb.td3_cost_text(250.0, PAPER_CFG)
+    hours = PAPER_CFG.td3_steps / 250 / 3600
+    assert f"{hours:.1f} h per run" in text and f"{hours * 2 * PAPER_CFG.seeds:.0f} CPU-hours" in text
+    assert "250 steps/s" in text and "3,000,000 steps" in text
