@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 EXPECTED = ["01_gridworld", "02_car2d", "03_mir_navigation", "04_driving_survey", "05_jigsaws"]  # paper sections
 
 
@@ -145,3 +146,30 @@ def test_notebook_cells_hold_little_code():
     counts = {p.name: code_lines(p) for p in NOTEBOOKS}
     assert all(n <= MAX_CODE_LINES for n in counts.values()), counts
     assert sum(counts.values()) <= MAX_CODE_LINES_TOTAL, counts
+
+
+def _readme_figures() -> set[str]:
+    return set(re.findall(r"\]\(results/figures/([\w.-]+)\.png\)", (ROOT / "README.md").read_text()))
+
+
+def _saved_figures() -> tuple[set[str], set[str]]:
+    """The figure names the notebooks save, and the fixed starts of those named by an f-string."""
+    names, starts = set(), set()
+    for path in NOTEBOOKS:
+        code = "".join("".join(c["source"]) for c in json.loads(path.read_text())["cells"] if c["cell_type"] == "code")
+        names |= set(re.findall(r"save_figure\(\w+, \"([\w.-]+)\"", code))
+        starts |= set(re.findall(r"save_figure\(\w+, f\"([\w.-]+)\{", code))
+    return names, starts
+
+
+def test_every_figure_a_notebook_saves_is_committed_and_linked_from_the_readme():
+    saved, starts = _saved_figures()
+    assert len(saved) >= 20 and starts == {"05_"}  # the control: the patterns find the notebooks' figures
+    for name in saved:
+        assert (ROOT / "results" / "figures" / f"{name}.png").exists(), name
+        assert (ROOT / "results" / "figures" / f"{name}.pdf").exists(), name
+    linked = _readme_figures()
+    assert sorted(saved - linked) == [], "figures the README's table does not link"
+    unknown = [n for n in linked - saved if not n.startswith(tuple(starts))]
+    assert unknown == [], "README links to figures no notebook saves"
+    assert all((ROOT / "results" / "figures" / f"{n}.png").exists() for n in linked)
