@@ -48,10 +48,11 @@ def table(longer: list[AgentRun], summary: pd.DataFrame, cfg: me.Config) -> pd.D
     rule = mr.budget_verdicts(mruns.curves(longer))
     rows = []
     for agent, s in here.iterrows():
-        now = summary.loc[agent]
+        now, spread = summary.loc[agent], s.n_seeds >= 2  # one seed has no interval over seeds
         rows.append({"agent": agent, "steps": int(rule.loc[agent, "steps"]), "n_seeds": int(s.n_seeds),
-                     "success": round(float(s.success), 3), "ci_lo": round(float(s.ci_lo), 3),
-                     "ci_hi": round(float(s.ci_hi), 3), "half_width": round(float(s.half_width), 3),
+                     "success": round(float(s.success), 3), "ci_lo": round(float(s.ci_lo), 3) if spread else None,
+                     "ci_hi": round(float(s.ci_hi), 3) if spread else None,
+                     "half_width": round(float(s.half_width), 3) if spread else None,
                      "per_seed": s.per_seed, "rise_last_30pct": rule.loc[agent, "rise_last_30pct"],
                      "plateaued": bool(rule.loc[agent, "plateaued"]), "success_budget": round(float(now.success), 3),
                      "steps_budget": cfg.ppo_steps if agent.startswith("PPO") else cfg.td3_steps})
@@ -86,14 +87,18 @@ def text(longer_table: pd.DataFrame, diff: dict | None, planned_seeds: int) -> s
                 "runs them).")
     lines = []
     for agent, row in longer_table.iterrows():
-        said = verdict(mr.PAPER[agent], row.success, ci95=[row.ci_lo, row.ci_hi], unit="fraction",
-                          half_width=float(row.half_width))
         state = "has plateaued" if row.plateaued else "is still rising"
-        lines.append(f"- **{mr.LABELS[agent]}, {row.steps:,} steps**: {row.success:.2f} [{row.ci_lo:.2f}, "
-                     f"{row.ci_hi:.2f}] over {row.n_seeds} of {planned_seeds} planned seeds (per seed {row.per_seed}; "
-                     f"{row.success_budget:.2f} at {row.steps_budget:,} steps). The last 30% of training changed its "
-                     f"mean curve by {row.rise_last_30pct:+.2f}, so it {state} (rule: change < {mr.PLATEAU_TOL}). "
-                     f"The paper's {mr.PAPER[agent]:.2f} is {mr.READING[said]}.")
+        if row.n_seeds >= 2:
+            said = verdict(mr.PAPER[agent], row.success, ci95=[row.ci_lo, row.ci_hi], unit="fraction",
+                           half_width=float(row.half_width))
+            value = f"[{row.ci_lo:.2f}, {row.ci_hi:.2f}] "
+            reading = f"The paper's {mr.PAPER[agent]:.2f} is {mr.READING[said]}."
+        else:
+            value, reading = "", f"One seed has no interval, so no verdict yet (the paper: {mr.PAPER[agent]:.2f})."
+        lines.append(f"- **{mr.LABELS[agent]}, {row.steps:,} steps**: {row.success:.2f} {value}over {row.n_seeds} of "
+                     f"{planned_seeds} planned seeds (per seed {row.per_seed}; {row.success_budget:.2f} at "
+                     f"{row.steps_budget:,} steps). The last 30% of training changed its mean curve by "
+                     f"{row.rise_last_30pct:+.2f}, so it {state} (rule: change < {mr.PLATEAU_TOL}). {reading}")
     if diff is not None:
         lo, hi = diff["ci95"]
         said = verdict(diff["paper"], diff["ours"], ci95=[lo, hi], unit="fraction")
@@ -111,8 +116,9 @@ def rows(longer_table: pd.DataFrame, diff: dict | None, cfg: me.Config) -> list[
                     "label": f"{mr.LABELS[agent]} ({row.steps:,} steps, the paper's budget): success, mean over "
                              f"{row.n_seeds} seeds (95% t-interval over seeds)",
                     "paper": mr.PAPER[agent], "reproduced": row.success, "unit": "fraction", "n": cfg.episodes,
-                    "ci95": [row.ci_lo, row.ci_hi], "half_width": row.half_width, "n_seeds": row.n_seeds,
-                    "ci_over": "seeds", "n_test_layouts": cfg.episodes, "per_seed": row.per_seed,
+                    **({"ci95": [row.ci_lo, row.ci_hi], "half_width": row.half_width, "ci_over": "seeds"}
+                       if row.n_seeds >= 2 else {"note": "one seed: no interval over seeds"}),
+                    "n_seeds": row.n_seeds, "n_test_layouts": cfg.episodes, "per_seed": row.per_seed,
                     "plateaued": row.plateaued})
     if diff is not None:
         out.append({"key": "mir_ppo_paper_budget_difference_peglearn_expert",

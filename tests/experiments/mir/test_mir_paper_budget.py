@@ -96,3 +96,16 @@ def test_the_td3_cost_is_computed_from_the_measured_speed():
     hours = PAPER_CFG.td3_steps / 250 / 3600
     assert f"{hours:.1f} h per run" in text and f"{hours * 2 * PAPER_CFG.seeds:.0f} CPU-hours" in text
     assert "250 steps/s" in text and "3,000,000 steps" in text
+
+
+def test_one_seed_gives_no_interval_and_no_verdict(folder):
+    path, _ = folder
+    summary = pd.DataFrame({"success": [0.84, 0.84]}, index=["PPO_expert", "PPO_peglearn"])
+    first = [r for r in pb.recorded(path) if r.seed == 0]
+    table = pb.table(first, summary, me.config("full"))
+    assert table.ci_lo.isna().all() and table.half_width.isna().all()
+    assert "no interval, so no verdict yet" in pb.text(table, None, 5) and "differs" not in pb.text(table, None, 5)
+    rows = pb.rows(table, pb.difference(table), PAPER_CFG)
+    assert len(rows) == 2 and all("ci95" not in r and r["note"].startswith("one seed") for r in rows)
+    from peg_utils.repro.summary import verdict
+    assert {verdict(r["paper"], r["reproduced"], ci95=r.get("ci95"), unit=r["unit"]) for r in rows} == {"no interval"}
