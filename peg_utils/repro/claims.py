@@ -56,6 +56,10 @@ CLAIMS = (
            "car2d_reward_goal_minus_obstacle_manual")),
     Claim("Sec. 4.2, MiR100", "PPO succeeds about as often on PeGLearn's reward as on the expert's (79% vs 81%)",
           ("mir_ppo_difference_peglearn_expert", "mir_ppo_success_peglearn", "mir_ppo_success_expert")),
+    Claim("Sec. 4.2, MiR100", "At the paper's 3e6 steps, PPO succeeds about as often on PeGLearn's reward as on "
+          "the expert's (79% vs 81%)",
+          ("mir_ppo_paper_budget_difference_peglearn_expert", "mir_ppo_paper_budget_success_peglearn",
+           "mir_ppo_paper_budget_success_expert")),
     Claim("Sec. 4.2, MiR100", "D4PG succeeds about as often on PeGLearn's reward as on the expert's (90% vs 93%; "
           "TD3 here)", ("mir_offpolicy_difference_peglearn_expert", "mir_offpolicy_success_peglearn",
                         "mir_offpolicy_success_expert")),
