@@ -263,6 +263,13 @@ def null_inflation_text(rates: Mapping, runs: pd.DataFrame, alpha: float = 0.05)
     return " ".join(lines)
 
 
+def anova_with_paper(anova: pd.DataFrame) -> pd.DataFrame:
+    """The two-way ANOVA's df, F, p and partial eta^2 per effect (``anova``: `run_analysis`'s) with the
+    paper's beside them (columns prefixed ``paper_``)."""
+    return pd.concat([anova[["df", "F", "p", "partial_eta2"]], pd.DataFrame(PAPER_ANOVA).T.add_prefix("paper_")],
+                     axis=1)
+
+
 def means_with_paper(means: pd.DataFrame) -> pd.DataFrame:
     """The marginal means per agent (``means``: `marginal_means`) with the paper's mean and SE beside them
     (columns ``paper_mean``, ``paper_se``)."""

@@ -411,3 +411,11 @@ def test_the_marginal_means_table_carries_the_papers_mean_and_se_per_agent():
     table = sa.means_with_paper(means)
     assert table.loc["PH", "paper_mean"] == sa.PAPER_MEANS["PH"] and (table["paper_se"] == sa.PAPER_SE).all()
     assert table.loc["RH", "mean"] == 0.6  # ours untouched
+
+
+def test_the_anova_table_carries_the_papers_f_and_p_per_effect():
+    anova = pd.DataFrame({"df": [2.0, 2.0], "F": [30.0, 1.5], "p": [1e-9, 0.2], "partial_eta2": [0.2, 0.01],
+                          "sum_sq": [1.0, 0.1]}, index=["agent", "batch"])
+    table = sa.anova_with_paper(anova)
+    assert table.loc["agent", "paper_F"] == sa.PAPER_ANOVA["agent"]["F"] and "sum_sq" not in table
+    assert table.loc["agent", "F"] == 30.0  # ours untouched
