@@ -16,7 +16,6 @@ import argparse
 import pandas as pd
 
 from peg_utils.repro.summary import verdict
-from peg_utils.rl.runs import load_record
 
 from . import experiment as me
 from . import report as mr
@@ -28,15 +27,9 @@ AGENTS = (("PPO", "expert"), ("PPO", "peglearn"))
 
 
 def recorded(cache, cfg: me.Config | None = None) -> list[AgentRun]:
-    """The runs of the paper budget's plan (`AGENTS`) whose records are in ``cache``, in plan order by
-    agent and seed; none is trained here."""
-    from pathlib import Path
-
-    cfg = cfg or me.config("paper")
-    wanted = mruns.plan_keys(cfg, AGENTS)
-    found = [load_record(p) for p in sorted(Path(cache).glob("*.json"))]
-    runs = [AgentRun.from_record(r["result"]) for r in found if r["key"] in wanted]
-    return sorted(runs, key=lambda r: (r.agent, r.seed))
+    """The runs of the paper budget's plan (`AGENTS`) whose records are in ``cache`` (`runs.recorded_runs`);
+    none is trained here."""
+    return mruns.recorded_runs(cache, cfg or me.config("paper"), AGENTS)
 
 
 def table(longer: list[AgentRun], summary: pd.DataFrame, cfg: me.Config) -> pd.DataFrame:
@@ -65,9 +58,9 @@ def difference(longer_table: pd.DataFrame) -> dict | None:
     agents = [f"PPO_{kind}" for kind in ("peglearn", "expert")]
     if not set(agents) <= set(longer_table.index) or (longer_table.loc[agents, "n_seeds"] < 2).any():
         return None
-    ours, ci = mr.difference(longer_table.loc[agents[0], "per_seed"], longer_table.loc[agents[1], "per_seed"])
-    return {"ours": round(ours, 3), "ci95": [round(ci[0], 3), round(ci[1], 3)],
-            "paper": round(mr.PAPER[agents[0]] - mr.PAPER[agents[1]], 3)}
+    comp = mr.comparisons(longer_table, algos=("PPO",)).loc["PPO"]
+    return {"ours": float(comp.ours_diff), "ci95": [float(comp.ci_lo), float(comp.ci_hi)],
+            "paper": float(comp.paper_diff)}
 
 
 def td3_cost_text(td3_steps_per_s: float, cfg: me.Config | None = None) -> str:

@@ -56,11 +56,11 @@ def difference(a, b) -> tuple[float, list[float]]:
     return welch_difference(a, b)
 
 
-def comparisons(summary: pd.DataFrame) -> pd.DataFrame:
-    """Per algorithm: PeGLearn minus expert success (ours, with its interval) beside the paper's, and
-    whether the paper's difference lies inside our interval."""
+def comparisons(summary: pd.DataFrame, algos=("PPO", "TD3")) -> pd.DataFrame:
+    """Per algorithm of ``algos``: PeGLearn minus expert success (ours, with its interval) beside the
+    paper's, and whether the paper's difference lies inside our interval."""
     rows = []
-    for algo in ("PPO", "TD3"):
+    for algo in algos:
         ours, ci = difference(summary.loc[f"{algo}_peglearn", "per_seed"], summary.loc[f"{algo}_expert", "per_seed"])
         paper = PAPER[f"{algo}_peglearn"] - PAPER[f"{algo}_expert"]
         a = summary.loc[f"{algo}_peglearn", "per_seed"] + summary.loc[f"{algo}_expert", "per_seed"]

@@ -74,15 +74,27 @@ def plan_keys(cfg: me.Config, agents=AGENTS) -> set[str]:
     return {job_key(run_record, item, code) for item in plan(cfg, agents)}
 
 
-def records_provenance(cache, cfg: me.Config, agents=AGENTS) -> dict:
-    """What the run records in ``cache`` say about the runs of ``cfg``'s plan: how many are there, how
-    many invocations and which commits wrote them, and how many other records (other budgets or code)."""
+def _records(cache) -> list[dict]:
+    """Every run record in ``cache``, by file name."""
     from pathlib import Path
 
     from peg_utils.rl.runs import load_record
 
+    return [load_record(p) for p in sorted(Path(cache).glob("*.json"))]
+
+
+def recorded_runs(cache, cfg: me.Config, agents=AGENTS) -> list[AgentRun]:
+    """The runs of ``cfg``'s plan whose records are in ``cache``, sorted by agent and seed; none is run."""
     keys = plan_keys(cfg, agents)
-    records = [load_record(p) for p in sorted(Path(cache).glob("*.json"))]
+    runs = [AgentRun.from_record(r["result"]) for r in _records(cache) if r["key"] in keys]
+    return sorted(runs, key=lambda r: (r.agent, r.seed))
+
+
+def records_provenance(cache, cfg: me.Config, agents=AGENTS) -> dict:
+    """What the run records in ``cache`` say about the runs of ``cfg``'s plan: how many are there, how
+    many invocations and which commits wrote them, and how many other records (other budgets or code)."""
+    keys = plan_keys(cfg, agents)
+    records = _records(cache)
     mine = [r for r in records if r["key"] in keys]
     return {"runs": len(mine), "invocations": len({r["call_started"] for r in mine}),
             "commits": sorted({str(r.get("commit")) for r in mine}), "other": len(records) - len(mine)}
@@ -94,14 +106,10 @@ def earlier_runs(cache, cfg: me.Config, agents=AGENTS, besides: set[str] = froze
     row per (agent, steps, envs, commit): their seeds and mean success with the 95% t-interval over seeds,
     read from the records themselves, so a change of budget or setting can be compared with today's runs."""
     import re
-    from pathlib import Path
-
-    from peg_utils.rl.runs import load_record
 
     keys = plan_keys(cfg, agents) | set(besides)
     groups: dict = {}
-    for path in sorted(Path(cache).glob("*.json")):
-        record = load_record(path)
+    for record in _records(cache):
         if record["key"] in keys:
             continue
         run = AgentRun.from_record(record["result"])
