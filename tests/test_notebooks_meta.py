@@ -98,6 +98,9 @@ def _paper_numbers() -> set[float]:
     return found
 
 
+DECIMAL_IN_TEXT = re.compile(r"(?<![\w.])(\d+\.\d+|\.\d+)(?![\w.])")
+
+
 def typed_paper_numbers(path) -> list[str]:
     """Lines of a notebook's code cells that type one of the paper's numbers as a literal."""
     import io
@@ -110,7 +113,13 @@ def typed_paper_numbers(path) -> list[str]:
         source = "".join(cell["source"])
         code = "\n".join("" if line.lstrip().startswith(("%", "!")) else line for line in source.splitlines())
         for tok in tokenize.generate_tokens(io.StringIO(code).readline):
-            if tok.type == tokenize.NUMBER and float(tok.string.replace("_", "")) in numbers:
+            if tok.type == tokenize.NUMBER:
+                typed = [tok.string.replace("_", "")]
+            elif tok.type == tokenize.STRING:  # a number written into a printed sentence: "paper .139"
+                typed = DECIMAL_IN_TEXT.findall(tok.string)
+            else:
+                continue
+            if any(float(t) in numbers for t in typed):
                 hits.append(f"{path.name}: {tok.line.strip()}")
     return hits
 
@@ -123,10 +132,11 @@ def test_no_paper_number_is_typed_in_a_notebook_cell(path):
 
 
 def test_the_typed_paper_number_check_can_fail(tmp_path):
-    nb = {"cells": [{"cell_type": "code", "source": ["fig = plot(paper={'peglearn': 0.80, 'manual': 0.81})\n"]}]}
+    nb = {"cells": [{"cell_type": "code", "source": ["fig = plot(paper={'peglearn': 0.80, 'manual': 0.81})\n",
+                                                     "print(f'power at eta^2 = .139: {p:.4f}, 0.8 or 1.139')\n"]}]}
     path = tmp_path / "x.ipynb"
     path.write_text(json.dumps(nb))
-    assert len(typed_paper_numbers(path)) == 1
+    assert [h.split(": ", 1)[1][:5] for h in typed_paper_numbers(path)] == ["fig =", "print"]
 
 
 #: Code lines (not blank, not comments) a notebook's cells may hold, and all notebooks together: cells

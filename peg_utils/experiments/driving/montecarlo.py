@@ -19,9 +19,10 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from peg_utils import paper
 from peg_utils.stats import bonferroni_p
 
-from .analysis import AGENTS, PAPER_MEANS, hamming_scores
+from .analysis import AGENTS, PAPER_ANOVA, PAPER_MEANS, hamming_scores
 from .survey import BATCHES, StudyModel, load_survey, simulate_study
 
 ALPHA = 0.05
@@ -125,13 +126,25 @@ def paper_design_scores(rng: np.random.Generator, n_per_batch=(49, 49, 48), mean
     return pd.DataFrame(rows)
 
 
-def analytic_power(partial_eta2: float, df_term: int = 2, df_resid: int = 429, n_obs: int = 438,
-                   alpha: float = ALPHA) -> float:
+#: The paper's agent test (Sec. 4.3): df (2, 429) over 146 participants x 3 agents.
+PAPER_AGENT_DF = (PAPER_ANOVA["agent"]["df"], PAPER_ANOVA["Residual"]["df"])
+PAPER_N_OBS = paper.SURVEY_PARTICIPANTS.value * len(AGENTS)
+
+
+def analytic_power(partial_eta2: float, df_term: int = PAPER_AGENT_DF[0], df_resid: int = PAPER_AGENT_DF[1],
+                   n_obs: int = PAPER_N_OBS, alpha: float = ALPHA) -> float:
     """Power of the F test of a term with this partial eta^2 (Cohen's f^2 = eta^2 / (1 - eta^2),
-    noncentrality f^2 * n_obs as G*Power computes it): 1 - ncf.cdf(F_crit)."""
+    noncentrality f^2 * n_obs as G*Power computes it): 1 - ncf.cdf(F_crit). The defaults are the
+    paper's agent test."""
     f2 = partial_eta2 / (1.0 - partial_eta2)
     crit = stats.f.ppf(1 - alpha, df_term, df_resid)
     return float(stats.ncf.sf(crit, df_term, df_resid, f2 * n_obs))
+
+
+def paper_power_text(power: float) -> str:
+    """The line that reports `analytic_power` at the paper's own effect size and degrees of freedom."""
+    return (f"analytic power at the paper's partial eta^2 = {PAPER_ANOVA['agent']['partial_eta2']}, "
+            f"df {PAPER_AGENT_DF}: {power:.4f}")
 
 
 def repeated_measures_agent_test(scores: pd.DataFrame) -> dict:

@@ -350,6 +350,8 @@ def test_paper_design_scores_hit_the_paper_means_and_power_matches_statsmodels()
         f2 = eta2 / (1 - eta2)
         ref = FTestPowerF2().power(effect_size=f2, df_num=2, df_denom=429, alpha=0.05)  # lambda = f2 (2 + 429 + 1)
         assert mc.analytic_power(eta2, n_obs=432) == pytest.approx(ref, rel=1e-9)
+    assert mc.PAPER_N_OBS == 438 and mc.PAPER_AGENT_DF == (2, 429)  # 146 participants x 3 agents; F(2, 429)
+    assert mc.paper_power_text(0.5) == "analytic power at the paper's partial eta^2 = 0.139, df (2, 429): 0.5000"
 
 
 def test_repeated_measures_sees_agent_within_participants():
