@@ -145,17 +145,29 @@ def test_the_design_documents_layout_map_names_every_module():
     assert missing == [], "modules the layout map in docs/design.md does not list"
 
 
+def typed_paper_constants(source: str) -> list[int]:
+    """Lines that set a PAPER_* name to a value written out in literals (a constant, or containers of
+    constants), not taken from peg_utils.paper."""
+    lines = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id.startswith("PAPER")
+                                                for t in node.targets):
+            try:
+                ast.literal_eval(node.value)
+            except ValueError:
+                continue
+            lines.append(node.lineno)
+    return lines
+
+
 def test_the_papers_numbers_are_typed_in_paper_py_only():
-    """The package's modules take the paper's numbers from peg_utils.paper (one source): a module that
-    defines a PAPER_* constant as a literal fails here."""
-    typed = []
-    for path in sorted(PACKAGE.rglob("*.py")):
-        if path.name == "paper.py":
-            continue
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id.startswith("PAPER")
-                                                    for t in node.targets):
-                literal = isinstance(node.value, ast.Constant | ast.Dict | ast.Tuple | ast.List)
-                if literal:
-                    typed.append(f"{path.relative_to(PACKAGE)}:{node.lineno}")
+    """The package's modules take the paper's numbers from peg_utils.paper (one source)."""
+    typed = [f"{path.relative_to(PACKAGE)}:{line}" for path in sorted(PACKAGE.rglob("*.py"))
+             if path.name != "paper.py" for line in typed_paper_constants(path.read_text())]
     assert typed == [], "PAPER constants typed outside peg_utils/paper.py"
+
+
+def test_the_typed_paper_constant_check_can_fail():
+    source = ("PAPER_F = 34.558\nPAPER_DF = (2, 429)\nPAPER_MEANS = {'PH': 0.475}\n"
+              "PAPER_OK = paper.SURVEY_MEANS.value\nPAPER_DERIVED = (A['df'], B['df'])\n")
+    assert typed_paper_constants(source) == [1, 2, 3]
