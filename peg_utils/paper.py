@@ -60,6 +60,12 @@ DRIVING_EDGES = _v({1: [("phi2", "phi1"), ("phi3", "phi1"), ("phi2", "phi3")],
                     2: [("phi2", "phi1"), ("phi3", "phi1"), ("phi3", "phi2")],
                     3: []},
                    "the learned graph of each batch of driving videos", "App. CARLA-AMT Survey, DAG figure")
+DRIVING_LANE_WIDTH = _v(3.66, "width of a US highway lane (12 ft), m", "App. CARLA-AMT Survey, phi_1")
+DRIVING_LANE_TOLERANCE = _v(0.3, "phi_1's tolerance delta on the distance to the lane centre (1 ft), m",
+                            "App. CARLA-AMT Survey, phi_1")
+DRIVING_SPEED_LIMIT_MPH = _v(65, "phi_2's speed limit v_max (v_min = 0), mph", "App. CARLA-AMT Survey, phi_2")
+DRIVING_SAFE_DISTANCE = _v(15.0, "phi_3's safe distance d_safe to a lead vehicle (Gym-CARLA's), m",
+                           "App. CARLA-AMT Survey, phi_3")
 SURVEY_PARTICIPANTS = _v(146, "participants kept (150 recruited)", "Sec. 4.3, User Study")
 SURVEY_ANOVA = _v({"agent": {"df": 2, "F": 34.558, "p": "< .001", "partial_eta2": 0.139},
                    "batch": {"df": 2, "F": 0.172, "p": ".842", "partial_eta2": 0.001},

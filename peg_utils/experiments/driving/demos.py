@@ -32,7 +32,19 @@ from peg_utils.experiments.shared import record_files, verify_files
 from peg_utils.io import ROOT, refuse_overwrite, staged_folder
 from peg_utils.stl import Spec, normalize, score_matrix
 
-from .env import DT, SIGNALS, SPEED_LIMIT, VEHICLE_LENGTH, WHEELBASE, HighwayEnv, Vehicle, lane_centre
+from .env import (
+    DT,
+    LANE_TOLERANCE,
+    MPH,
+    SAFE_DISTANCE,
+    SIGNALS,
+    SPEED_LIMIT,
+    VEHICLE_LENGTH,
+    WHEELBASE,
+    HighwayEnv,
+    Vehicle,
+    lane_centre,
+)
 
 DEFAULT_DIR = ROOT / "data" / "demos" / "driving"
 REGENERATE = "python -m peg_utils.demos driving --force"
@@ -41,16 +53,17 @@ N_PER_BATCH = 5
 COLUMNS = ("t", "x", "y", *SIGNALS, "lead_gap", "steer", "accel")
 
 SPECS = (
-    Spec("phi1", "always(d_lane <= 0.3)", ("d_lane",), "keep within 0.3 m of the lane centre"),
+    Spec("phi1", f"always(d_lane <= {LANE_TOLERANCE})", ("d_lane",),
+         f"keep within {LANE_TOLERANCE} m of the lane centre"),
     Spec("phi2", f"always(speed >= 0 and speed <= {SPEED_LIMIT:.4f})", ("speed",),
-         "keep the speed within [0, 65 mph]"),
+         f"keep the speed within [0, {paper.DRIVING_SPEED_LIMIT_MPH.value} mph]"),
     Spec("phi3", "always(safety_flag <= 0)", ("safety_flag",),
-         "never be closer than 15 m to a vehicle ahead in the lane"),
+         f"never be closer than {SAFE_DISTANCE:g} m to a vehicle ahead in the lane"),
 )
 #: tanh scale per spec = one "unit of violation" in the spec's own units: the lane tolerance
 #: (0.3 m), 5 mph (2.2352 m/s) of speed, one raised safety flag. A violation by one unit scores
 #: tanh(-1) = -0.76 on every spec, which is what makes the normalised scores comparable.
-TANH_SCALES = {"phi1": 0.3, "phi2": 5 * 0.44704, "phi3": 1.0}
+TANH_SCALES = {"phi1": LANE_TOLERANCE, "phi2": 5 * MPH, "phi3": 1.0}
 
 #: The paper's per-batch graphs (`peg_utils.paper`, App. "CARLA-AMT Survey").
 PAPER_EDGES = paper.DRIVING_EDGES.value

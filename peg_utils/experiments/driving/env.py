@@ -25,14 +25,17 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
+from peg_utils import paper
 from peg_utils.experiments.shared import wrap_angle
 
 DT = 0.1                      # s, 10 Hz
-LANE_WIDTH = 3.66             # m, a US highway lane (12 ft; paper App. "CARLA-AMT Survey")
+LANE_WIDTH = paper.DRIVING_LANE_WIDTH.value  # m, a US highway lane (12 ft)
 VEHICLE_LENGTH = 4.5          # m, every vehicle
 WHEELBASE = 2.8               # m, ego
-SAFE_DISTANCE = 15.0          # m, the safety margin of phi3
-SPEED_LIMIT = 65 * 0.44704    # m/s, 65 mph = 29.0576 m/s (phi2)
+SAFE_DISTANCE = paper.DRIVING_SAFE_DISTANCE.value  # m, the safety margin of phi3
+MPH = 0.44704                 # m/s per mile per hour
+SPEED_LIMIT = paper.DRIVING_SPEED_LIMIT_MPH.value * MPH  # m/s, 65 mph = 29.0576 m/s (phi2)
+LANE_TOLERANCE = paper.DRIVING_LANE_TOLERANCE.value  # m, phi1: within 1 ft of the lane centre
 MAX_STEER = 0.5               # rad
 ACCEL_RANGE = (-8.0, 3.0)     # m/s^2
 NO_LEAD_GAP = 200.0           # m, reported gap when no vehicle is ahead in the ego's lane

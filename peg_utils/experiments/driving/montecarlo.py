@@ -9,6 +9,8 @@
 - `paper_design_scores` and `analytic_power`: the paper's design (146 participants, 3 agents,
   3 batches) with Hamming scores drawn so that their expected marginal means are the paper's,
   and the power of its agent test at the paper's effect size (noncentral F).
+- `model_sensitivity`: one simulated study per setting of the generative model's two free parameters
+  (`BIAS_SDS` x `P_RANDOMS`): how much the means and F depend on them.
 - `repeated_measures_agent_test`: agent as a within-participant factor (a repeated-measures
   ANOVA), a check of the two-way ANOVA's assumption that one person's three scores are independent.
 """
@@ -22,7 +24,7 @@ from scipy import stats
 from peg_utils import paper
 from peg_utils.stats import bonferroni_p
 
-from .analysis import AGENTS, PAPER_ANOVA, PAPER_MEANS, hamming_scores
+from .analysis import AGENTS, PAPER_ANOVA, PAPER_MEANS, hamming_scores, run_analysis
 from .survey import BATCHES, StudyModel, load_survey, simulate_study
 
 ALPHA = 0.05
@@ -145,6 +147,28 @@ def paper_power_text(power: float) -> str:
     """The line that reports `analytic_power` at the paper's own effect size and degrees of freedom."""
     return (f"analytic power at the paper's partial eta^2 = {PAPER_ANOVA['agent']['partial_eta2']}, "
             f"df {PAPER_AGENT_DF}: {power:.4f}")
+
+
+#: The generative model's settings of `model_sensitivity`: a participant's persistent bias per spec
+#: (`survey.StudyModel.bias_sd`) and the share who answer priorities at random (``p_random_priority``).
+BIAS_SDS, P_RANDOMS = (0.2, 0.35, 0.6), (0.0, 0.2, 0.4)
+
+
+def model_sensitivity(z_by_batch: dict, pegl: dict, kmsvm: dict, seed_study: int, seed_random: int,
+                      bias_sds=BIAS_SDS, p_randoms=P_RANDOMS) -> pd.DataFrame:
+    """One simulated study (seed ``seed_study``) per (bias_sd, p_random_priority), analysed as the main
+    one (`analysis.run_analysis`, random orderings from ``seed_random``): its marginal means, the agent F
+    and the interaction F, one row per setting."""
+    rows = []
+    for bias_sd in bias_sds:
+        for p_random in p_randoms:
+            model = StudyModel(bias_sd=bias_sd, p_random_priority=p_random)
+            study = load_survey(simulate_study(z_by_batch, model, seed=seed_study))
+            res = run_analysis(study, pegl, kmsvm, seed=seed_random)
+            rows.append({"bias_sd": bias_sd, "p_random_priority": p_random, **res["means"]["mean"].round(3).to_dict(),
+                         "F_agent": round(res["anova"].loc["agent", "F"], 1),
+                         "F_interaction": round(res["anova"].loc["agent:batch", "F"], 2)})
+    return pd.DataFrame(rows)
 
 
 def repeated_measures_agent_test(scores: pd.DataFrame) -> dict:

@@ -364,6 +364,21 @@ def test_repeated_measures_sees_agent_within_participants():
     assert mc.repeated_measures_agent_test(flat)["p_agent"] > 0.01
 
 
+def test_model_sensitivity_is_one_analysed_study_per_setting_and_the_settings_move_it():
+    from peg_utils.experiments.driving import montecarlo as mc
+
+    pegl = {b: sa.peglearn_levels(g) for b, g in ordered_graphs().items()}
+    kmsvm = {b: np.array([3, 2, 1]) for b in sv.BATCHES}
+    table = mc.model_sensitivity(VIDEOS, pegl, kmsvm, seed_study=1, seed_random=0, bias_sds=(0.2,),
+                                 p_randoms=(0.0, 1.0))
+    assert table[["bias_sd", "p_random_priority"]].values.tolist() == [[0.2, 0.0], [0.2, 1.0]]
+    direct = sa.run_analysis(sv.load_survey(sv.simulate_study(VIDEOS, sv.StudyModel(bias_sd=0.2, p_random_priority=0.0),
+                                                              seed=1)), pegl, kmsvm, seed=0)
+    assert table.loc[0, "F_agent"] == round(direct["anova"].loc["agent", "F"], 1)
+    assert table.loc[0, "PH"] == round(direct["means"].loc["PH", "mean"], 3)
+    assert table.loc[0, "F_agent"] != table.loc[1, "F_agent"]  # every answer at random: another study
+
+
 def test_decisions_record_the_seeds_and_thresholds_of_the_config():
     from peg_utils.experiments.driving import analysis as sa
     from peg_utils.experiments.driving import montecarlo as mc
