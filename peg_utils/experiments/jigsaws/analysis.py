@@ -31,6 +31,16 @@ GROUPS = (*SKILLS, "all")
 EPS = 0.0
 
 
+#: The eps sweep of notebook 05's sensitivity figure: 0 to 1 in steps of `EPS_STEP`.
+EPS_STEP = 0.0025
+EPS_SWEEP = np.round(np.arange(0.0, 1.0 + EPS_STEP / 2, EPS_STEP), 4)
+#: A count of reproduced paper edges is read as fragile when fewer than this share of the bootstrap
+#: resamples reproduce at least as many (`fragility_text`): then most resamples lose an edge.
+FRAGILE_BELOW = 0.5
+#: Bootstrap frequencies at which `bootstrap_summary` counts an edge as recurring.
+STABLE_FREQUENCIES = (0.95, 0.80)
+
+
 @dataclass(frozen=True)
 class Config:
     """Everything notebook 05 sets, recorded in metrics.json."""
@@ -85,15 +95,14 @@ def comparison_table(learned: Mapping, reference: Mapping) -> pd.DataFrame:
 
 
 def bootstrap_summary(boot: np.ndarray, graph: PerformanceGraph) -> dict:
-    """How much of ``graph`` survives resampling: its edges, how many recur in >= 95% / 80% of
-    the resamples, the least stable edge's frequency and the fraction of resamples giving
+    """How much of ``graph`` survives resampling: its edges, how many recur in at least each of
+    `STABLE_FREQUENCIES` of the resamples, the least stable edge's frequency and the fraction of resamples giving
     exactly the same edge set."""
     freq = boot.mean(axis=0)
     mask = graph.adjacency > 0
     edge_freq = freq[mask]
     same = (boot == mask).all(axis=(1, 2)).mean()
-    return {"edges": int(mask.sum()), "freq>=0.95": int((edge_freq >= 0.95).sum()),
-            "freq>=0.80": int((edge_freq >= 0.80).sum()),
+    return {"edges": int(mask.sum()), **{f"freq>={f:.2f}": int((edge_freq >= f).sum()) for f in STABLE_FREQUENCIES},
             "min_edge_freq": float(edge_freq.min()) if edge_freq.size else float("nan"),
             "same_graph": float(same)}
 
@@ -259,6 +268,20 @@ def count_probabilities(matched_boot: Mapping[str, np.ndarray], comparison: pd.D
                      "p_at_least_point": round(float((counts >= point).mean()), 3),
                      "p_all_paper_edges": round(float((counts >= paper).mean()), 3)}
     return pd.DataFrame(rows).T
+
+
+def decisions(cfg: Config) -> dict:
+    """The seed and thresholds notebook 05's results rest on, for metrics.json."""
+    return {"seeds": {"bootstrap": cfg.seed},
+            "thresholds": {"eps": cfg.eps, "fragile_below": FRAGILE_BELOW,
+                           "stable_frequencies": list(STABLE_FREQUENCIES)}}
+
+
+def fragility_text(p_at_least_point: float) -> str:
+    """How to read a count of reproduced edges given P(resampled count >= it) (`count_probabilities`)."""
+    if p_at_least_point < FRAGILE_BELOW:
+        return "most resamples reproduce fewer, so the count is fragile and a percentile interval would lie below it. "
+    return "at least half reproduce as many. "
 
 
 def metrics_rows(groups, means: Mapping[str, pd.DataFrame], detail: Mapping[str, dict], paper_edges: Mapping,

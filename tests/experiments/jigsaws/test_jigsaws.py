@@ -376,3 +376,17 @@ def test_a_real_file_with_another_trial_count_than_the_release_is_refused_unless
 @real
 def test_the_real_release_has_the_release_counts():
     assert {t: len(J.load_task(REAL_DIR, t)) for t in J.TASKS} == J.RELEASE_TRIALS
+
+
+def test_a_count_is_read_as_fragile_below_half_of_the_resamples_and_the_sweep_spans_0_to_1():
+    assert A.fragility_text(0.49).startswith("most resamples reproduce fewer")
+    assert A.fragility_text(A.FRAGILE_BELOW) == A.fragility_text(0.9) == "at least half reproduce as many. "
+    assert A.EPS_SWEEP[0] == 0.0 and A.EPS_SWEEP[-1] == 1.0 and len(A.EPS_SWEEP) == round(1 / A.EPS_STEP) + 1
+    assert np.allclose(np.diff(A.EPS_SWEEP), A.EPS_STEP)
+
+
+def test_decisions_record_the_bootstrap_seed_and_every_threshold():
+    cfg = A.config("full")
+    assert A.decisions(cfg) == {"seeds": {"bootstrap": cfg.seed},
+                                "thresholds": {"eps": cfg.eps, "fragile_below": A.FRAGILE_BELOW,
+                                               "stable_frequencies": [0.95, 0.80]}}
