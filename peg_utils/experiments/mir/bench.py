@@ -10,6 +10,11 @@ thread) in two processes at once, so both cores are busy as in a real run, and s
 into collecting rollouts (the env's steps, at the env's own measured speed, and the rest: policy
 forward passes and buffers) and updating the networks (our targets: >= 4,000 env steps/s per PPO job
 and >= 1,000 per TD3 job).
+
+`td3_update_cost` times TD3's gradient steps alone for a few batch sizes and network widths (two
+processes at once), and `td3_ceiling` turns one into the most env steps/s TD3 can train at when it makes
+one gradient step per ``TD3_ENVS`` transitions and nothing else took time. Run
+``python -m peg_utils.experiments.mir.bench --td3-updates``.
 """
 
 from __future__ import annotations
@@ -109,12 +114,56 @@ def training_text(rows: list) -> str:
         for r in rows)
 
 
+def _update_ms(job: tuple[int, int, int], fill_steps: int = 1_000) -> dict:
+    """Mean milliseconds per TD3 gradient step at batch ``job[0]`` and width ``job[1]`` (two hidden layers),
+    over ``job[2]`` steps, after ``fill_steps`` env steps filled the replay buffer (the full budget's other
+    settings)."""
+    import torch
+
+    from . import experiment as me
+
+    batch, width, updates = job
+    torch.set_num_threads(1)
+    cfg = me.config("full")
+    td3 = dict(cfg.td3, batch_size=batch, policy_kwargs={"net_arch": [width, width]})
+    model = me.train_agent("TD3", None, None, fill_steps, seed=0, progress=False, gamma=cfg.gamma,
+                           n_envs=cfg.td3_envs, td3=td3)
+    start = time.perf_counter()
+    model.train(gradient_steps=updates, batch_size=batch)
+    return {"batch_size": batch, "width": width, "ms_per_update": 1000 * (time.perf_counter() - start) / updates}
+
+
+def td3_update_cost(settings=((256, 256), (128, 256), (64, 256), (256, 128)), updates: int = 300) -> list:
+    """`_update_ms` for each (batch size, width): two copies at once (both cores busy), their mean kept."""
+    from joblib import Parallel, delayed
+
+    rows = Parallel(n_jobs=2)(delayed(_update_ms)((b, w, updates)) for b, w in settings for _ in range(2))
+    return [{**a, "ms_per_update": (a["ms_per_update"] + b["ms_per_update"]) / 2}
+            for a, b in zip(rows[::2], rows[1::2])]
+
+
+def td3_ceiling(ms_per_update: float, transitions_per_update: int | None = None) -> float:
+    """Env steps/s TD3 reaches if only its gradient steps took time: one per ``transitions_per_update``
+    transitions (default `experiment.TD3_ENVS`: one gradient step per vectorised env step)."""
+    from . import experiment as me
+
+    return (transitions_per_update or me.TD3_ENVS) * 1000 / ms_per_update
+
+
 def main(argv=None) -> float:
     """Print the env's steps/s (best wall-clock rate over the repeats) and return it."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20_000, help="env steps per repeat (default 20000)")
     parser.add_argument("--repeats", type=int, default=3, help="repeats, the best is kept (default 3)")
+    parser.add_argument("--td3-updates", action="store_true",
+                        help="time TD3's gradient steps instead (td3_update_cost)")
     args = parser.parse_args(argv)
+    if args.td3_updates:
+        for row in td3_update_cost():
+            print(f"TD3 batch {row['batch_size']}, {row['width']}-{row['width']} networks: "
+                  f"{row['ms_per_update']:.1f} ms per gradient step -> at most "
+                  f"{td3_ceiling(row['ms_per_update']):,.0f} env steps/s (target {TRAINING_TARGETS['TD3']:,})")
+        return 0.0
     if args.repeats < 1:
         parser.error(f"--repeats must be >= 1, got {args.repeats}")
     if args.steps < 1:

@@ -442,3 +442,10 @@ def test_bench_main_prints_and_returns_the_rate(capsys):
     rate = bench_mir.main(["--steps", "200", "--repeats", "1"])
     out = capsys.readouterr().out
     assert f"MirNavEnv: {rate:,.0f} env steps/s on one core" in out and "repeat 1: 200 steps" in out
+
+
+def test_td3_update_cost_times_gradient_steps_and_the_ceiling_is_transitions_per_step_over_their_cost():
+    row = bench_mir._update_ms((16, 8, 5), fill_steps=150)
+    assert (row["batch_size"], row["width"]) == (16, 8) and row["ms_per_update"] > 0
+    assert bench_mir.td3_ceiling(10.0, transitions_per_update=5) == pytest.approx(500.0)
+    assert bench_mir.td3_ceiling(10.0) == pytest.approx(500.0)  # one gradient step per step of TD3_ENVS = 5 envs
