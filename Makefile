@@ -50,9 +50,16 @@ $(STAMP): environment.lock bootstrap.lock pyproject.toml
 lint: $(STAMP) ## ruff (pyproject.toml's rules) over peg_utils/, tests/ and the data scripts
 	$(call timed,lint: ruff check, $(VENV)/bin/ruff check peg_utils tests data)
 
-test: lint test-unit test-notebooks ## lint, unit/property tests, then nbval on the notebooks at PEG_BUDGET=fast
+test: lint $(STAMP) ## lint, then the unit/property tests and nbval on the notebooks at PEG_BUDGET=fast, in one session
+	$(call timed,test: pytest tests and nbval at PEG_BUDGET=fast, \
+	  PEG_BUDGET=fast PEG_JOBS=1 MPLBACKEND=Agg $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup \
+	    --nbval-lax --nbval-current-env $(NOTEBOOKS) tests)
 
 # pytest-xdist workers, one per core by default; TEST_WORKERS=0 runs everything in one process.
+# `make test` runs the tests and the notebooks in one pytest session, so a worker done with its share of one
+# goes on with the other: each notebook's cells are one xdist group (conftest.py), kept in order on one worker,
+# and the notebooks are collected first, so the long ones start first and the unit tests fill in around them.
+# The unit tests see neither PEG_BUDGET nor PEG_JOBS (tests/conftest.py).
 TEST_WORKERS ?= auto
 
 test-unit: $(STAMP) ## pytest tests/ only (TEST_WORKERS processes, default one per core)

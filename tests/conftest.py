@@ -14,3 +14,5 @@ def _results_in_a_temporary_folder(tmp_path_factory, monkeypatch):
     default location unsets PEG_RESULTS_DIR itself and writes nothing)."""
     monkeypatch.setenv("PEG_RESULTS_DIR", str(tmp_path_factory.mktemp("results")))
     monkeypatch.delenv("PEG_RESULTS_VARIANT", raising=False)
+    for name in ("PEG_BUDGET", "PEG_JOBS"):  # `make test` sets them for the notebooks it runs beside the tests
+        monkeypatch.delenv(name, raising=False)
