@@ -28,19 +28,17 @@ setup: $(STAMP) ## build .venv from environment.lock (hash-checked) and install 
 
 # INSTALLER=uv (default) installs environment.lock with uv, itself hash-pinned in bootstrap.lock: the same pins
 # and hashes as pip, in about a third of the time. If uv cannot (say, an index folder it cannot read), pip does.
+# --compile-bytecode: pip compiles at install too, and where PYTHONDONTWRITEBYTECODE is set nothing compiles later.
+# (Compiling lazily instead, on first import, took 15-19 s of setup against 56 s, but 312-337 s of tests against
+# 265 s, one fresh clone each: processes started together compile the same modules.)
 # INSTALLER=pip uses pip only.
-# Bytecode: uv installs without compiling it (compiling every installed module was about 40 of a fresh setup's
-# 56 s) and Python writes a module's bytecode the first time a process imports it, so only what runs is compiled,
-# once. Where the environment sets PYTHONDONTWRITEBYTECODE, every process would compile its imports anew (about
-# 10 s for torch, sb3 and the rest, against 9 s to import them compiled), so the targets run without it.
-unexport PYTHONDONTWRITEBYTECODE
 INSTALLER ?= uv
 PIP := $(PY) -m pip install --quiet --disable-pip-version-check
 # pip's note on each index folder that lacks a package is noise here.
 NO_FOLDER_NOTES := 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }
 PIP_LOCK := $(PIP) --require-hashes -r environment.lock $(NO_FOLDER_NOTES)
 UV_LOCK := $(PIP) --require-hashes -r bootstrap.lock $(NO_FOLDER_NOTES) && \
-  $(VENV)/bin/uv pip install --quiet --python $(PY) --require-hashes --index-strategy unsafe-best-match \
+  $(VENV)/bin/uv pip install --quiet --python $(PY) --require-hashes --index-strategy unsafe-best-match --compile-bytecode \
     -r environment.lock
 INSTALL_LOCK := $(if $(filter uv,$(INSTALLER)),\
   { $(UV_LOCK) || { echo "uv could not install environment.lock: pip installs it"; $(PIP_LOCK); }; },$(PIP_LOCK))
