@@ -49,8 +49,8 @@ $(STAMP): environment.lock bootstrap.lock pyproject.toml
 	  $(PIP) --no-deps --no-build-isolation -e . && \
 	  touch $(STAMP))
 
-lint: $(STAMP) ## ruff (pyproject.toml's rules) over peg_utils/, tests/ and the data scripts
-	$(call timed,lint: ruff check, $(VENV)/bin/ruff check peg_utils tests data)
+lint: $(STAMP) ## ruff (pyproject.toml's rules) over peg_utils/, tests/, the data scripts and conftest.py
+	$(call timed,lint: ruff check, $(VENV)/bin/ruff check peg_utils tests data conftest.py)
 
 test: lint $(STAMP) ## lint, then the unit/property tests and nbval on the notebooks at PEG_BUDGET=fast, in one session
 	$(call timed,test: pytest tests and nbval at PEG_BUDGET=fast, \
