@@ -114,6 +114,26 @@ def chosen_fields(table: pd.DataFrame) -> dict:
     return fields
 
 
+def choice_text(choice: pd.DataFrame, learned: float = 0.05) -> str:
+    """Per algorithm, generated from `choose`'s table: what was chosen and on what evidence; when no
+    setting's curve rose above ``learned``, the rule compared nothing but speed, and says so."""
+    lines = []
+    for algo, rows in choice.groupby("algo", sort=False):
+        chosen = rows[rows.chosen].index[0]
+        aside = "".join(f" {name!r} is set aside: {SET_ASIDE[name]}." for name in rows[rows.set_aside].index)
+        if rows.curve_mean.max() < learned:
+            lines.append(f"- **{algo}**: no setting learned within the pilots' budget (mean success at most "
+                         f"{rows.curve_mean.max():.3f}), so \"no worse\" held for all of them trivially and "
+                         f"{chosen!r} was chosen on speed alone ({rows.loc[chosen, 'speedup']:.2f}x today's); the full "
+                         "runs show whether it learns." + aside)
+        else:
+            lines.append(f"- **{algo}**: {chosen!r}, {rows.loc[chosen, 'speedup']:.2f}x today's speed, mean success "
+                         "over "
+                         f"the curve {rows.loc[chosen, 'curve_mean']:.3f} against today's "
+                         f"{rows.loc[TODAY[algo], 'curve_mean']:.3f} (rule: at most {PILOT_TOL} lower)." + aside)
+    return "\n".join(lines)
+
+
 def main(argv=None) -> pd.DataFrame:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=2, help="seeds per setting (default 2)")
@@ -137,23 +157,3 @@ def main(argv=None) -> pd.DataFrame:
 
 if __name__ == "__main__":
     main()
-
-
-def choice_text(choice: pd.DataFrame, learned: float = 0.05) -> str:
-    """Per algorithm, generated from `choose`'s table: what was chosen and on what evidence; when no
-    setting's curve rose above ``learned``, the rule compared nothing but speed, and says so."""
-    lines = []
-    for algo, rows in choice.groupby("algo", sort=False):
-        chosen = rows[rows.chosen].index[0]
-        aside = "".join(f" {name!r} is set aside: {SET_ASIDE[name]}." for name in rows[rows.set_aside].index)
-        if rows.curve_mean.max() < learned:
-            lines.append(f"- **{algo}**: no setting learned within the pilots' budget (mean success at most "
-                         f"{rows.curve_mean.max():.3f}), so \"no worse\" held for all of them trivially and "
-                         f"{chosen!r} was chosen on speed alone ({rows.loc[chosen, 'speedup']:.2f}x today's); the full "
-                         "runs show whether it learns." + aside)
-        else:
-            lines.append(f"- **{algo}**: {chosen!r}, {rows.loc[chosen, 'speedup']:.2f}x today's speed, mean success "
-                         "over "
-                         f"the curve {rows.loc[chosen, 'curve_mean']:.3f} against today's "
-                         f"{rows.loc[TODAY[algo], 'curve_mean']:.3f} (rule: at most {PILOT_TOL} lower)." + aside)
-    return "\n".join(lines)
