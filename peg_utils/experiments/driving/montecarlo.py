@@ -171,6 +171,38 @@ def model_sensitivity(z_by_batch: dict, pegl: dict, kmsvm: dict, seed_study: int
     return pd.DataFrame(rows)
 
 
+def calibrated_text(calibrated: pd.DataFrame) -> str:
+    """The line on ``calibrated`` (`study_statistics` of `paper_design_scores` studies) beside the paper's F."""
+    f = calibrated["F_agent"]
+    return (f"paper design, means calibrated to the paper's ({len(calibrated)} simulated studies): F agent median "
+            f"{f.median():.1f} (5%-95% {f.quantile(.05):.1f}-{f.quantile(.95):.1f}; "
+            f"paper {PAPER_ANOVA['agent']['F']}), power {np.mean(calibrated['p_agent'] < ALPHA):.3f}, "
+            f"H1 accepted {calibrated['H1_accepted'].mean():.3f}, H2 accepted {calibrated['H2_accepted'].mean():.3f}")
+
+
+def findings_lines(res: dict, alt: dict, rates: pd.DataFrame, n_studies: int, n_null: int) -> list[str]:
+    """Notebook 04's "paper vs reproduced" lines, each number beside the paper's: ``res`` and ``alt`` are
+    `run_analysis` with the eq. 2 weights and with ``priorities()``, ``rates`` `acceptance_rates` per model."""
+    an, mm, paper_means = res["anova"], res["means"], PAPER_MEANS
+    return [
+        f"- main model: PH {mm.loc['PH', 'mean']:.3f} (paper {paper_means['PH']}), KH {mm.loc['KH', 'mean']:.3f} "
+        f"({paper_means['KH']}), RH {mm.loc['RH', 'mean']:.3f} ({paper_means['RH']}); F agent "
+        f"{an.loc['agent', 'F']:.1f} ({PAPER_ANOVA['agent']['F']}), interaction F {an.loc['agent:batch', 'F']:.2f} "
+        f"({PAPER_ANOVA['agent:batch']['F']}, p {an.loc['agent:batch', 'p']:.2g})",
+        f"- PH per batch: {res['cell_means'].loc['PH'].round(2).to_dict()}",
+        f"- null model: H1 accepted in {rates.loc['null', 'H1']:.1%} of {n_null} studies (false positives), "
+        f"main model: {rates.loc['main', 'H1']:.1%} of {n_studies} (power); inverse model: "
+        f"{rates.loc['inverse', 'H1']:.1%}",
+        f"- the ANOVA's agent test alone rejects in {rates.loc['null', 'agent_effect']:.1%} of the null studies "
+        f"(nominal {ALPHA:.0%}): a participant's three scores share their priorities, which the two-way ANOVA "
+        "treats as independent",
+        f"- the level convention: batch-3 PH {res['cell_means'].loc['PH', 3]:.2f} with the eq. 2 weights, "
+        f"{alt['cell_means'].loc['PH', 3]:.2f} with priorities()",
+        f"- Km+SVM vs random: KH {mm.loc['KH', 'mean']:.3f} vs RH {mm.loc['RH', 'mean']:.3f} "
+        f"(paper {paper_means['KH']} vs {paper_means['RH']})",
+    ]
+
+
 def repeated_measures_agent_test(scores: pd.DataFrame) -> dict:
     """Repeated-measures ANOVA of the agent effect (statsmodels ``AnovaRM``): each participant scores
     all three agents, so agent is a within-participant factor; participants' overall level is taken

@@ -436,3 +436,23 @@ def test_the_anova_table_carries_the_papers_f_and_p_per_effect():
     table = sa.anova_with_paper(anova)
     assert table.loc["agent", "paper_F"] == sa.PAPER_ANOVA["agent"]["F"] and "sum_sq" not in table
     assert table.loc["agent", "F"] == 30.0  # ours untouched
+
+
+def test_the_paper_comparison_lines_set_each_number_beside_the_papers():
+    from peg_utils.experiments.driving import montecarlo as mc
+
+    calibrated = pd.DataFrame({"F_agent": [30.0, 34.0, 40.0], "p_agent": [0.01, 0.2, 0.001],
+                               "H1_accepted": [True, False, True], "H2_accepted": [True, True, True]})
+    assert mc.calibrated_text(calibrated) == (
+        "paper design, means calibrated to the paper's (3 simulated studies): F agent median 34.0 "
+        f"(5%-95% 30.4-39.4; paper {sa.PAPER_ANOVA['agent']['F']}), power 0.667, H1 accepted 0.667, H2 accepted 1.000")
+    cells = pd.DataFrame({1: [0.2], 2: [0.4], 3: [0.6]}, index=["PH"])
+    res = {"anova": pd.DataFrame({"F": [70.0, 14.0], "p": [1e-20, 1e-10]}, index=["agent", "agent:batch"]),
+           "means": pd.DataFrame({"mean": [0.4, 0.77, 0.61]}, index=["PH", "KH", "RH"]), "cell_means": cells}
+    rates = pd.DataFrame({"H1": [1.0, 0.009, 0.06], "agent_effect": [1.0, 0.073, 0.5]},
+                         index=["main", "null", "inverse"])
+    lines = mc.findings_lines(res, {"cell_means": cells * 2}, rates, 500, 5000)
+    assert lines[0].startswith(f"- main model: PH 0.400 (paper {sa.PAPER_MEANS['PH']})")
+    assert "- PH per batch: {1: 0.2, 2: 0.4, 3: 0.6}" in lines
+    assert "H1 accepted in 0.9% of 5000 studies (false positives), main model: 100.0% of 500" in lines[2]
+    assert "7.3% of the null studies (nominal 5%)" in lines[3] and "0.60 with the eq. 2 weights, 1.20" in lines[4]
