@@ -53,6 +53,18 @@ MIR_DEMO_SUCCESS = _v(0.50, "successful demonstrations: 15 of 30", "Sec. 4.2, de
 MIR_DEMONSTRATIONS = _v(30, "demonstrations, half of them failures", "Sec. 4.2")
 MIR_REWARD_SECONDS = _v(30.0, "PeGLearn extracted the rewards within this many seconds (upper bound)",
                         "App. MiR100 Navigation Experiment")
+MIR_TRAINING_STEPS = _v(3_000_000, "env steps of each PPO training session (D4PG's ran 'under similar training "
+                        "conditions')", "App. MiR100 Navigation Experiment")
+MIR_REWARD_HIDDEN = _v((512, 512), "the reward network: two hidden layers of 512 nodes", "Sec. 4.2")
+MIR_D4PG = {
+    "actors": _v(5, "D4PG's parallel actors", "App. MiR100, table of D4PG hyperparameters"),
+    "mlp": _v((256, 256), "D4PG's actor and critic hidden layers", "App. MiR100, table of D4PG hyperparameters"),
+    "n_step": _v(5, "D4PG's n-step returns", "App. MiR100, table of D4PG hyperparameters"),
+    "exploration_noise": _v(0.3, "D4PG's exploration noise", "App. MiR100, table of D4PG hyperparameters"),
+    "gamma": _v(0.99, "D4PG's discount factor", "App. MiR100, table of D4PG hyperparameters"),
+    "batch_size": _v(256, "D4PG's mini-batch size", "App. MiR100, table of D4PG hyperparameters"),
+    "learning_rate": _v(5e-4, "D4PG's actor and critic learning rates", "App. MiR100, table of D4PG hyperparameters"),
+}
 
 # ---- Sec. 4.3, CARLA driving and the AMT user study --------------------------------------------
 

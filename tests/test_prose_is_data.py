@@ -88,8 +88,8 @@ ALLOWED: dict[str, dict[str, str]] = {
         "actually paid at every step": DESCRIBES,
     },
     "03_mir_navigation.ipynb": {
-        "3e6 PPO steps per agent": "the paper's training budget, `mir.experiment.CONFIGS['paper']` (a setting)",
-        "runs the paper's 3e6 steps": "the paper's training budget, `mir.experiment.CONFIGS['paper']` (a setting)",
+        "3e6 PPO steps per agent": "the paper's training budget, `mir.budgets.CONFIGS['paper']` (a setting)",
+        "runs the paper's 3e6 steps": "the paper's training budget, `mir.budgets.CONFIGS['paper']` (a setting)",
         "5.7 m × 7.7 m room": "robo-gym's room (the env's design)",
         "16": "the 16 lidar beams the agent observes (robo-gym's observation)",
         "(20-D)": "the observation's size (design)",

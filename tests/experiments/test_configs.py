@@ -15,7 +15,7 @@ from peg_utils.experiments.car2d import experiment as car2d
 from peg_utils.experiments.driving import analysis as driving
 from peg_utils.experiments.grid import experiment as grid
 from peg_utils.experiments.jigsaws import analysis as jigsaws
-from peg_utils.experiments.mir import experiment as mir
+from peg_utils.experiments.mir import budgets as mir
 
 EXPERIMENTS = {"grid": grid, "car2d": car2d, "mir": mir, "jigsaws": jigsaws}
 

@@ -6,6 +6,7 @@ A constant learned reward of 1 with range (-0.5, 0.8) makes every case visible i
 import numpy as np
 
 from peg_utils.experiments.car2d import experiment as ce
+from peg_utils.experiments.mir import budgets
 from peg_utils.experiments.mir import experiment as me
 
 RANGE = (-0.5, 0.8)
@@ -48,8 +49,10 @@ def test_car2d_crashing_into_the_parked_car_pays_the_worst_demonstrated_reward_f
 
 def test_mir_collision_pays_the_worst_demonstrated_reward_at_the_agents_gamma():
     for algo in ("PPO", "TD3"):
-        venv = me.make_venv(algo, ones, RANGE, seed=3)
+        cfg = budgets.config("full")
+        venv = me.make_venv(algo, ones, RANGE, seed=3, gamma=cfg.gamma,
+                            n_envs=cfg.ppo_envs if algo == "PPO" else cfg.td3_envs)
         rewards, dones, infos = run_until_done(venv, [1.0, 0.0], 2_000)  # full speed ahead
-        ended = check_rule(rewards, dones, infos, me.GAMMA, "is_success")
+        ended = check_rule(rewards, dones, infos, cfg.gamma, "is_success")
         assert ended and all(info["collision"] or info["is_success"] for info in ended)
         venv.close()

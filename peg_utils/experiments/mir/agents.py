@@ -79,8 +79,8 @@ class AgentRun:
                    **data)
 
 
-def evaluate_episodes(policy, n_episodes: int, seed: int = me.TEST_SEED, reward_fn=None, reward_range=None,
-                  gamma: float = me.GAMMA) -> dict:
+def evaluate_episodes(policy, n_episodes: int, seed: int = me.TEST_SEED, reward_fn=None, reward_range=None, *,
+                      gamma: float) -> dict:
     """Run the test layouts ``seed`` .. ``seed + n_episodes - 1`` (deterministic actions) and keep each
     episode's ``outcome`` (`OUTCOMES`), ``steps``, ``final_distance`` (m, robot to goal) and, with a
     learned ``reward_fn``, the reward it paid under `peg_utils.rl.sb3.LearnedRewardVecEnv`'s rule at

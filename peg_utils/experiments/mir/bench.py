@@ -13,7 +13,7 @@ and >= 1,000 per TD3 job).
 
 `td3_update_cost` times TD3's gradient steps alone for a few batch sizes and network widths (two
 processes at once), and `td3_ceiling` turns one into the most env steps/s TD3 can train at when it makes
-one gradient step per ``TD3_ENVS`` transitions and nothing else took time. Run
+one gradient step per ``budgets.TD3_ENVS`` transitions and nothing else took time. Run
 ``python -m peg_utils.experiments.mir.bench --td3-updates``.
 """
 
@@ -60,6 +60,7 @@ def _train_timed(job: tuple[str, int]) -> dict:
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
 
+    from . import budgets
     from . import experiment as me
 
     algo, steps = job
@@ -80,7 +81,7 @@ def _train_timed(job: tuple[str, int]) -> dict:
         def _on_step(self):
             return True
 
-    cfg, timer = me.config("full"), Timer()
+    cfg, timer = budgets.config("full"), Timer()
     start = time.perf_counter()
     me.train_agent(algo, None, None, steps, seed=0, progress=False, callback=timer, gamma=cfg.gamma,
                    n_envs=cfg.ppo_envs if algo == "PPO" else cfg.td3_envs, td3=cfg.td3, ppo=cfg.ppo)
@@ -120,14 +121,15 @@ def _update_ms(job: tuple[int, int, int], fill_steps: int = 1_000) -> dict:
     settings)."""
     import torch
 
+    from . import budgets
     from . import experiment as me
 
     batch, width, updates = job
     torch.set_num_threads(1)
-    cfg = me.config("full")
+    cfg = budgets.config("full")
     td3 = dict(cfg.td3, batch_size=batch, policy_kwargs={"net_arch": [width, width]})
     model = me.train_agent("TD3", None, None, fill_steps, seed=0, progress=False, gamma=cfg.gamma,
-                           n_envs=cfg.td3_envs, td3=td3)
+                           n_envs=cfg.td3_envs, td3=td3, ppo=cfg.ppo)
     start = time.perf_counter()
     model.train(gradient_steps=updates, batch_size=batch)
     return {"batch_size": batch, "width": width, "ms_per_update": 1000 * (time.perf_counter() - start) / updates}
@@ -144,10 +146,10 @@ def td3_update_cost(settings=((256, 256), (128, 256), (64, 256), (256, 128)), up
 
 def td3_ceiling(ms_per_update: float, transitions_per_update: int | None = None) -> float:
     """Env steps/s TD3 reaches if only its gradient steps took time: one per ``transitions_per_update``
-    transitions (default `experiment.TD3_ENVS`: one gradient step per vectorised env step)."""
-    from . import experiment as me
+    transitions (default `budgets.TD3_ENVS`: one gradient step per vectorised env step)."""
+    from . import budgets
 
-    return (transitions_per_update or me.TD3_ENVS) * 1000 / ms_per_update
+    return (transitions_per_update or budgets.TD3_ENVS) * 1000 / ms_per_update
 
 
 def main(argv=None) -> float:

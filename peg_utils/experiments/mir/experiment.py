@@ -24,14 +24,14 @@ and 0.7 rad/s for phi_w (the action scales: a demo that never exceeds the comman
 0.5 m/s, 0.8 rad/s of margin), 0.15 m for phi_s (the collision range).
 
 Rewards: LfD-STL as reconstructed in `rewards` (docs/design.md, section 6) with the eq. 2 weights of the learned
-DAG, an MLP of 2 x 512 on the 20-D state scaled by the env's observation bounds.
+DAG, an MLP (``Config.reward_hidden``; the paper's 2 x 512) on the 20-D state scaled by the env's observation
+bounds.
 
-Agents: PPO (sb3 defaults but `PPO_KWARGS`, `PPO_ENVS` envs) and TD3 standing in for D4PG (sb3 has no
-D4PG) with the paper's table where TD3 has the knob: actor/critic 256-256, lr 5e-4, batch 256, gamma
-0.99, Gaussian exploration noise 0.3, n-step 5 returns (sb3's ``n_steps``); `TD3_ENVS` envs play D4PG's
-parallel actors and one gradient step per vec-env step its single learner. The envs per agent and
-PPO's minibatch come from the pilots (`pilots`). On the PeGLearn reward the env's
-reward is replaced by the learned reward of the state reached, under the terminal-state rule of
+Agents: PPO (sb3 defaults but ``Config.ppo``) and TD3 standing in for D4PG (sb3 has no D4PG) with the paper's
+table where TD3 has the knob (``Config.td3``); ``Config.td3_envs`` envs play D4PG's parallel actors and one
+gradient step per vec-env step its single learner. Every setting comes from the run's Config, and the
+budgets' Configs and their settings are in `budgets`. On the PeGLearn reward the env's reward is replaced by
+the learned reward of the state reached, under the terminal-state rule of
 `peg_utils.rl.sb3.LearnedRewardVecEnv` at gamma; the expert agents see the env's reward. The runs
 (agent x seed) are in `agents`.
 """
@@ -43,7 +43,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from peg_utils.io import select_config
 from peg_utils.peglearn import PerformanceGraph
 from peg_utils.rewards import LfDSTLRewards, lfdstl_continuous
 from peg_utils.stl import Spec, normalize, score_matrix
@@ -55,22 +54,9 @@ SPEC_NAMES = ("phi_g", "phi_v", "phi_w", "phi_s", "phi_t")
 SCALES = {"phi_g": 0.2, "phi_v": 0.5, "phi_w": 0.7, "phi_s": 0.15, "phi_t": 0.2}
 #: Alg. 1/2 threshold on the tanh-normalised scores (as for the 2-D car; the paper gives none).
 EPS = 0.1
-#: Hidden widths of the reward MLP: two hidden layers of 512 nodes (paper, "Industrial Mobile Robot Navigation").
-REWARD_HIDDEN = (512, 512)
-GAMMA = 0.99
-#: Envs per agent and PPO's settings beyond sb3's defaults (gamma is the Config's own field): the
-#: pilots' choice (`pilots`, results/03_mir_navigation/pilots.csv): PPO with 16 envs x 512 steps per
-#: rollout (8192, as sb3's default 4 x 2048) and minibatches of 512. TD3 with 5 envs, one gradient step
-#: per 5 transitions: at 100k steps neither 5 nor 10 envs learned in the pilots, 10 envs at 150k steps
-#: reached 0.02 (expert) and 0.19 (PeGLearn) over 5 seeds, and the one earlier run with 5 envs reached
-#: 0.75 and 0.91 at 300k steps (archive_single_seed_run.csv), so the full budget is 300k steps at 5 envs.
-PPO_ENVS, TD3_ENVS = 16, 5
-PPO_KWARGS: dict = {"batch_size": 512, "n_steps": 512}
-TD3_KWARGS = {"learning_rate": 5e-4, "batch_size": 256, "n_steps": 5, "policy_kwargs": {"net_arch": [256, 256]}}
-ACTION_NOISE = 0.3
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Config:
     """Everything notebook 03 sets: the budget's sizes and the fixed settings, recorded in metrics.json."""
 
@@ -84,28 +70,12 @@ class Config:
     curve_episodes: int = 20        # fixed test layouts per checkpoint
     eps: float = EPS
     scales: dict = field(default_factory=lambda: dict(SCALES))
-    reward_hidden: tuple = REWARD_HIDDEN
-    gamma: float = GAMMA             # PPO's, TD3's and the learned-reward env's terminal rule
-    ppo_envs: int = PPO_ENVS
-    td3_envs: int = TD3_ENVS
-    ppo: dict = field(default_factory=lambda: dict(PPO_KWARGS))  # e.g. batch_size, n_steps, n_epochs
-    td3: dict = field(default_factory=lambda: dict(TD3_KWARGS, action_noise=ACTION_NOISE))
-
-
-#: ``paper``: the paper's 3e6 PPO steps; its D4PG ran "under similar training conditions", so 3e6 too.
-#: ``fast`` is a smoke test of every step (CI), with a small reward MLP; ``full``'s PPO budget is twice
-#: the 800k steps whose curves still rose by 0.11-0.17 over their last 30%.
-CONFIGS = {"fast": Config(ppo_steps=2_048, td3_steps=500, max_epochs=1, episodes=10, bench_steps=3_000, seeds=2,
-                          curve_points=2, curve_episodes=2, reward_hidden=(64, 64)),
-           "full": Config(ppo_steps=1_600_000, td3_steps=300_000, max_epochs=15, episodes=100, bench_steps=20_000,
-                          seeds=5),
-           "paper": Config(ppo_steps=3_000_000, td3_steps=3_000_000, max_epochs=15, episodes=100, bench_steps=20_000,
-                           seeds=5)}
-
-
-def config(budget: str | None = None) -> Config:
-    """The configuration of a budget ("fast" or "full"; default the current PEG_BUDGET)."""
-    return select_config(CONFIGS, budget)
+    reward_hidden: tuple            # the reward MLP's hidden widths
+    gamma: float                    # PPO's, TD3's and the learned-reward env's terminal rule
+    ppo_envs: int                   # training envs per PPO agent
+    td3_envs: int                   # training envs per TD3 agent (one gradient step per vec-env step)
+    ppo: dict                       # PPO's settings beyond sb3's defaults, e.g. batch_size, n_steps, n_epochs
+    td3: dict                       # TD3's settings, with action_noise: the Gaussian exploration noise's sigma
 
 
 #: Test layouts: seeds TEST_SEED .. TEST_SEED + 99 (the demos used 10_000 + k, training envs 0 + k).
@@ -169,7 +139,7 @@ def state_bounds() -> tuple[np.ndarray, np.ndarray]:
         env.close()
 
 
-def peglearn_reward(demos, Z, graph: PerformanceGraph, seed: int = 0, hidden: tuple = REWARD_HIDDEN,
+def peglearn_reward(demos, Z, graph: PerformanceGraph, *, hidden: tuple, seed: int = 0,
                     **fit_kwargs) -> LfDSTLRewards:
     """LfD-STL rewards for ``graph`` over the 20-D state (`rewards.lfdstl_continuous`), scaled by the
     env's observation bounds, with an MLP of ``hidden`` widths. ``seconds`` covers scores and the MLP."""
@@ -177,26 +147,23 @@ def peglearn_reward(demos, Z, graph: PerformanceGraph, seed: int = 0, hidden: tu
                              seed=seed, **fit_kwargs)
 
 
-def make_venv(algo: str, reward_fn=None, reward_range=None, seed: int = 0, n_envs: int | None = None,
-              gamma: float = GAMMA):
-    """Training envs (``n_envs``, default `PPO_ENVS` / `TD3_ENVS`): the expert reward (``reward_fn=None``)
+def make_venv(algo: str, reward_fn=None, reward_range=None, seed: int = 0, *, n_envs: int, gamma: float):
+    """``n_envs`` training envs (a Config's ``ppo_envs`` / ``td3_envs``): the expert reward (``reward_fn=None``)
     or the learned one under the terminal-state rule of `peg_utils.rl.sb3.LearnedRewardVecEnv` at the
     agent's ``gamma`` (``reward_range``: the demonstrated states')."""
     from stable_baselines3.common.env_util import make_vec_env
 
     from peg_utils.rl.sb3 import LearnedRewardVecEnv
 
-    n_envs = n_envs or {"PPO": PPO_ENVS, "TD3": TD3_ENVS}[algo]
     venv = make_vec_env(MirNavEnv, n_envs=n_envs, seed=seed)
     return venv if reward_fn is None else LearnedRewardVecEnv(venv, reward_fn, gamma, reward_range)
 
 
 def train_agent(algo: str, reward_fn, reward_range, timesteps: int, seed: int = 0, progress: bool = True,
-                callback=None, gamma: float = GAMMA, n_envs: int | None = None, td3: dict | None = None,
-                ppo: dict | None = None):
-    """Train PPO (sb3 defaults but ``gamma`` and ``ppo``, default `PPO_KWARGS`) or TD3 (``td3``: `TD3_KWARGS`
-    with ``action_noise``, the Gaussian exploration noise's sigma) on the expert (``reward_fn=None``) or a
-    learned reward."""
+                callback=None, *, gamma: float, n_envs: int, td3: dict, ppo: dict):
+    """Train PPO (sb3 defaults but ``gamma`` and ``ppo``) or TD3 (``td3`` with ``action_noise``, the Gaussian
+    exploration noise's sigma) on the expert (``reward_fn=None``) or a learned reward; the settings are a
+    Config's (`budgets`)."""
     from peg_utils.rl.sb3 import train
 
     if algo not in ("PPO", "TD3"):
@@ -204,11 +171,11 @@ def train_agent(algo: str, reward_fn, reward_range, timesteps: int, seed: int = 
     venv = make_venv(algo, reward_fn, reward_range, seed, n_envs=n_envs, gamma=gamma)
     kwargs = {"gamma": gamma}
     if algo == "PPO":
-        kwargs.update(PPO_KWARGS if ppo is None else ppo)
+        kwargs.update(ppo)
     if algo == "TD3":
         from stable_baselines3.common.noise import NormalActionNoise
 
-        settings = dict(TD3_KWARGS, action_noise=ACTION_NOISE) if td3 is None else dict(td3)
+        settings = dict(td3)
         sigma = settings.pop("action_noise")
         kwargs.update(settings, buffer_size=min(1_000_000, int(timesteps)),
                       action_noise=NormalActionNoise(np.zeros(2), sigma * np.ones(2)))

@@ -25,6 +25,7 @@ import pandas as pd
 from peg_utils.stats import paired_difference, t_interval
 
 from . import agents as ma
+from . import budgets
 from . import experiment as me
 from .centred import run_centred
 
@@ -146,7 +147,7 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     from peg_utils import repro
 
-    runs = run(me.config(), args.algo, args.seeds, note={"commit": repro.stamp_commit()})
+    runs = run(budgets.config(), args.algo, args.seeds, note={"commit": repro.stamp_commit()})
     for r in runs:
         print(r.agent, r.seed, r.success.rate, {k: r.episodes["outcome"].count(k) for k in ma.OUTCOMES})
 

@@ -17,6 +17,7 @@ import pandas as pd
 
 from peg_utils.repro.summary import verdict
 
+from . import budgets
 from . import experiment as me
 from . import report as mr
 from . import runs as mruns
@@ -29,7 +30,7 @@ AGENTS = (("PPO", "expert"), ("PPO", "peglearn"))
 def recorded(cache, cfg: me.Config | None = None) -> list[AgentRun]:
     """The runs of the paper budget's plan (`AGENTS`) whose records are in ``cache`` (`runs.recorded_runs`);
     none is trained here."""
-    return mruns.recorded_runs(cache, cfg or me.config("paper"), AGENTS)
+    return mruns.recorded_runs(cache, cfg or budgets.config("paper"), AGENTS)
 
 
 def table(longer: list[AgentRun], summary: pd.DataFrame, cfg: me.Config) -> pd.DataFrame:
@@ -65,7 +66,7 @@ def difference(longer_table: pd.DataFrame) -> dict | None:
 
 def td3_cost_text(td3_steps_per_s: float, cfg: me.Config | None = None) -> str:
     """What the TD3 agents would cost at the paper's budget, at ``td3_steps_per_s`` per run."""
-    cfg = cfg or me.config("paper")
+    cfg = cfg or budgets.config("paper")
     hours = cfg.td3_steps / td3_steps_per_s / 3600
     runs = 2 * cfg.seeds
     return (f"- **TD3 at {cfg.td3_steps:,} steps** is not run: at {td3_steps_per_s:,.0f} steps/s per run (this "
@@ -132,7 +133,7 @@ def main(argv=None) -> None:
     os.environ["PEG_BUDGET"] = "full"  # the records sit beside the full budget's runs, committed with them
     from peg_utils.rl.runs import run_parallel
 
-    cfg = me.config("paper")
+    cfg = budgets.config("paper")
     jobs = sorted(plan(cfg, AGENTS), key=lambda j: (j[2], j[1]))  # expert and PeGLearn interleaved by seed
     run_parallel(run_record, jobs, desc="PPO at 3e6 steps", n_jobs=args.n_jobs,
                  cache=repro.runs_cache("03_mir_navigation"), note={"commit": repro.stamp_commit()})

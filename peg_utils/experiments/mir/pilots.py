@@ -28,6 +28,7 @@ import pandas as pd
 from peg_utils.io import ROOT, atomic_write, refuse_overwrite
 
 from . import agents as ma
+from . import budgets
 from . import experiment as me
 
 #: Candidate settings: name -> (algorithm, Config fields); every candidate names all the fields any
@@ -68,7 +69,7 @@ def pilot_config(setting: str, ppo_steps: int, td3_steps: int, curve_points: int
     algorithm's fields stay the full budget's: they do not act on this one's run)."""
     if setting not in SETTINGS:
         raise ValueError(f"unknown pilot setting {setting!r}; expected one of {list(SETTINGS)}")
-    base = me.config("full")
+    base = budgets.config("full")
     return dataclasses.replace(base, ppo_steps=ppo_steps, td3_steps=td3_steps, curve_points=curve_points,
                                curve_episodes=curve_episodes, **SETTINGS[setting][1])
 

@@ -124,3 +124,24 @@ def earlier_runs(cache, cfg: me.Config, agents=AGENTS, besides: set[str] = froze
                      "success": summary["success"], "ci_lo": summary["ci_lo"], "ci_hi": summary["ci_hi"]})
     return pd.DataFrame(rows, columns=["agent", "steps", "envs", "commit", "seeds", "success", "ci_lo", "ci_hi"])
 
+
+
+def carry_over_runs(cache, old_codes: dict, why: str, note: dict | None = None) -> dict:
+    """`peg_utils.rl.carry_over.carry_over` for every budget's runs in ``cache`` (``results/03_mir_navigation/
+    runs``): notebook 03's (`agents.run_record` over `agents.plan` of each budget in `budgets.CONFIGS`) and,
+    in ``runs_centred/`` beside it, the loitering test's (`centred.run_centred`, either algorithm).
+    ``old_codes``: the code hash each was written under, ``{"agents": ..., "centred": ...}``. Returns the
+    number of records carried over per job."""
+    from pathlib import Path
+
+    from peg_utils.rl.carry_over import carry_over
+
+    from .budgets import CONFIGS
+    from .centred import run_centred
+
+    cache = Path(cache)
+    agents = [item for cfg in CONFIGS.values() for item in plan(cfg)]
+    centred = [(algo, seed, cfg) for cfg in CONFIGS.values() for algo in ("PPO", "TD3") for seed in range(cfg.seeds)]
+    return {"agents": len(carry_over(run_record, agents, cache, old_codes["agents"], why, note)),
+            "centred": len(carry_over(run_centred, centred, cache.with_name("runs_centred"), old_codes["centred"],
+                                      why, note))}

@@ -8,14 +8,14 @@ import pytest
 from scipy import stats
 
 from peg_utils.experiments.mir import agents as ma
-from peg_utils.experiments.mir import experiment as me
+from peg_utils.experiments.mir import budgets
 from peg_utils.experiments.mir import report as mr
 from peg_utils.experiments.mir import runs as mruns
 from peg_utils.rl.sb3 import success_interval
 
 
 def test_plan_has_every_agent_and_seed_longest_first():
-    cfg = me.config("full")
+    cfg = budgets.config("full")
     jobs = ma.plan(cfg)
     assert len(jobs) == 4 * cfg.seeds and {(a, k) for a, k, _, _ in jobs} == set(ma.AGENTS)
     assert [j[0] for j in jobs[: 2 * cfg.seeds]] == ["TD3"] * (2 * cfg.seeds)  # 150k TD3 steps cost more than 800k PPO
@@ -35,7 +35,7 @@ def test_summary_and_curves_group_runs_by_agent():
     steps, rates = mruns.curves(runs)["PPO_expert"]
     assert steps.tolist() == [50, 100] and rates.tolist() == [[0.3, 0.6], [0.4, 0.8]]
     with pytest.raises(ValueError, match="unknown agent"):
-        ma.run_agent(("SAC", "expert", 0, me.config("fast")))
+        ma.run_agent(("SAC", "expert", 0, budgets.config("fast")))
 
 
 def test_difference_is_the_welch_interval():
@@ -126,7 +126,7 @@ def test_earlier_runs_summarise_the_records_of_other_budgets_and_leave_todays_ou
     from peg_utils.rl.runs import code_hash, job_key
     from peg_utils.rl.sb3 import SuccessRate
 
-    cfg = me.config("fast")
+    cfg = budgets.config("fast")
 
     def write(name, key, item, commit, algo, kind, seed, rate, steps):
         success = SuccessRate(int(rate * 100), 100, rate, (0.0, 1.0))

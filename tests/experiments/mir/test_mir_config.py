@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 from peg_utils.experiments.mir import agents as ma
+from peg_utils.experiments.mir import budgets
 from peg_utils.experiments.mir import experiment as me
 from peg_utils.repro import ROOT
 
-BASE = me.Config(ppo_steps=2_048, td3_steps=500, max_epochs=2, episodes=10, bench_steps=3_000, seeds=2,
-                 curve_points=2, curve_episodes=2)
+BASE = dataclasses.replace(budgets.config("full"), ppo_steps=2_048, td3_steps=500, max_epochs=2, episodes=10,
+                           bench_steps=3_000, seeds=2, curve_points=2, curve_episodes=2)
 CHANGED = {"ppo_steps": 4_096, "td3_steps": 1_000, "max_epochs": 3, "episodes": 20, "seeds": 3, "curve_points": 3,
            "curve_episodes": 3, "eps": 0.3, "scales": {**me.SCALES, "phi_g": 0.4}, "reward_hidden": (64, 64),
            "gamma": 0.95, "ppo_envs": 2, "td3_envs": 2, "td3": {**BASE.td3, "action_noise": 0.1},

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from peg_utils.experiments.mir import budgets
 from peg_utils.experiments.mir import demos as demos_mir
 from peg_utils.experiments.mir import env as mir_env
 from peg_utils.experiments.mir import experiment as me
@@ -88,7 +89,8 @@ def test_time_limits_and_bad_input():
     with pytest.raises(ValueError, match="pose"):
         me.trace({"states": np.zeros((4, 20)), "pose": np.zeros((3, 3)), "obstacles": CUBES})
     with pytest.raises(ValueError, match="algo"):
-        me.train_agent("SAC", None, None, 10)
+        cfg = budgets.config("fast")
+        me.train_agent("SAC", None, None, 10, gamma=cfg.gamma, n_envs=1, td3=cfg.td3, ppo=cfg.ppo)
 
 
 def test_score_demos_normalises_with_the_spec_scales():
@@ -138,12 +140,12 @@ def test_learned_reward_venv_batches_and_uses_terminal_observations():
 
 def test_make_venv_wraps_the_learned_reward_only():
     fn = lambda X: np.zeros(len(X))  # noqa: E731
-    venv = me.make_venv("TD3", fn, (-1.0, 1.0))
-    assert isinstance(venv, LearnedRewardVecEnv) and venv.num_envs == me.TD3_ENVS
-    assert venv.gamma == me.GAMMA and venv.reward_range == (-1.0, 1.0)
+    venv = me.make_venv("TD3", fn, (-1.0, 1.0), n_envs=3, gamma=0.9)
+    assert isinstance(venv, LearnedRewardVecEnv) and venv.num_envs == 3
+    assert venv.gamma == 0.9 and venv.reward_range == (-1.0, 1.0)
     venv.close()
-    plain = me.make_venv("PPO")
-    assert not isinstance(plain, LearnedRewardVecEnv) and plain.num_envs == me.PPO_ENVS
+    plain = me.make_venv("PPO", n_envs=2, gamma=0.9)
+    assert not isinstance(plain, LearnedRewardVecEnv) and plain.num_envs == 2
     plain.close()
 
 

@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from peg_utils.experiments.mir import experiment as me
+from peg_utils.experiments.mir import budgets
 from peg_utils.experiments.mir import loitering as ml
 from peg_utils.experiments.mir.agents import AgentRun
 from peg_utils.experiments.mir.centred import centred
@@ -20,7 +20,7 @@ def test_the_centred_reward_keeps_the_order_of_states_and_makes_every_step_cost(
 
 
 def test_a_centred_run_on_the_fast_budget_pays_no_positive_reward_and_is_saved_as_a_run(tmp_path):
-    cfg = dataclasses.replace(me.config("fast"), episodes=3, curve_points=1, curve_episodes=1)
+    cfg = dataclasses.replace(budgets.config("fast"), episodes=3, curve_points=1, curve_episodes=1)
     [run] = ml.run(cfg, "TD3", seeds=1, cache=tmp_path, n_jobs=1)
     assert isinstance(run, AgentRun) and run.agent == "TD3_centred" and run.steps == cfg.td3_steps
     lo, hi = run.reward_range

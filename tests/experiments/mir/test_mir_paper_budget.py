@@ -6,14 +6,14 @@ import json
 import pandas as pd
 import pytest
 
-from peg_utils.experiments.mir import experiment as me
+from peg_utils.experiments.mir import budgets
 from peg_utils.experiments.mir import paper_budget as pb
 from peg_utils.experiments.mir import runs as mruns
 from peg_utils.experiments.mir.agents import AgentRun, plan, run_record
 from peg_utils.rl.runs import code_hash, job_key
 from peg_utils.rl.sb3 import SuccessRate
 
-PAPER_CFG = me.config("paper")
+PAPER_CFG = budgets.config("paper")
 CODE = code_hash(run_record.__module__)
 
 
@@ -49,13 +49,13 @@ def test_only_the_ppo_records_of_the_paper_plan_are_read(folder):
     runs = pb.recorded(path)
     assert [(r.agent, r.seed) for r in runs] == [("PPO_expert", s) for s in range(3)] + \
         [("PPO_peglearn", s) for s in range(3)]
-    assert pb.recorded(path, me.config("full")) == []          # another budget's plan names other records
+    assert pb.recorded(path, budgets.config("full")) == []          # another budget's plan names other records
 
 
 def test_the_table_applies_the_budget_rule_to_the_paper_budgets_curves(folder):
     path, _ = folder
     summary = pd.DataFrame({"success": [0.84, 0.84]}, index=["PPO_expert", "PPO_peglearn"])
-    table = pb.table(pb.recorded(path), summary, me.config("full"))
+    table = pb.table(pb.recorded(path), summary, budgets.config("full"))
     assert table.loc["PPO_expert", "plateaued"] and not table.loc["PPO_peglearn", "plateaued"]
     assert table.loc["PPO_peglearn", "rise_last_30pct"] == pytest.approx(0.4)
     assert table.loc["PPO_expert", "success"] == pytest.approx(0.8) and table.loc["PPO_expert", "n_seeds"] == 3
@@ -76,16 +76,16 @@ def test_one_arm_or_one_seed_gives_no_difference_and_no_records_say_so(folder):
     path, _ = folder
     summary = pd.DataFrame({"success": [0.84, 0.84]}, index=["PPO_expert", "PPO_peglearn"])
     experts = [r for r in pb.recorded(path) if r.reward_kind == "expert"]
-    assert pb.difference(pb.table(experts, summary, me.config("full"))) is None
+    assert pb.difference(pb.table(experts, summary, budgets.config("full"))) is None
     assert pb.difference(pb.table(pb.recorded(path)[:1] + pb.recorded(path)[3:4], summary,
-                                  me.config("full"))) is None
-    empty = pb.table([], summary, me.config("full"))
+                                  budgets.config("full"))) is None
+    empty = pb.table([], summary, budgets.config("full"))
     assert empty.empty and pb.rows(empty, None, PAPER_CFG) == [] and "No paper-budget runs" in pb.text(empty, None, 5)
 
 
 def test_earlier_runs_leave_out_the_records_shown_at_the_paper_budget(folder):
     path, keys = folder
-    full = me.config("full")
+    full = budgets.config("full")
     assert set(mruns.earlier_runs(path, full).steps) == {3_000_000}     # the control: without besides they count
     left = mruns.earlier_runs(path, full, besides=keys)
     assert left.agent.tolist() == ["TD3_expert"]
@@ -102,7 +102,7 @@ def test_one_seed_gives_no_interval_and_no_verdict(folder):
     path, _ = folder
     summary = pd.DataFrame({"success": [0.84, 0.84]}, index=["PPO_expert", "PPO_peglearn"])
     first = [r for r in pb.recorded(path) if r.seed == 0]
-    table = pb.table(first, summary, me.config("full"))
+    table = pb.table(first, summary, budgets.config("full"))
     assert table.ci_lo.isna().all() and table.half_width.isna().all()
     assert "no interval, so no verdict yet" in pb.text(table, None, 5) and "differs" not in pb.text(table, None, 5)
     rows = pb.rows(table, pb.difference(table), PAPER_CFG)

@@ -3,7 +3,7 @@
 import pandas as pd
 import pytest
 
-from peg_utils.experiments.mir import experiment as me
+from peg_utils.experiments.mir import budgets
 from peg_utils.experiments.mir import pilots as mp
 from peg_utils.repro import ROOT
 
@@ -49,5 +49,5 @@ def test_a_setting_set_aside_by_the_full_runs_is_not_chosen_and_the_text_says_wh
 def test_every_budget_uses_the_committed_pilots_choice():
     committed = ROOT / "results" / "03_mir_navigation" / "pilots.csv"
     fields = mp.chosen_fields(pd.read_csv(committed))
-    for name, cfg in me.CONFIGS.items():
+    for name, cfg in budgets.CONFIGS.items():
         assert {k: getattr(cfg, k) for k in fields} == fields, f"the {name} budget does not use the pilots' choice"

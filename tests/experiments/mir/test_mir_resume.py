@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 from peg_utils.experiments.mir import agents as ma
-from peg_utils.experiments.mir import experiment as me
+from peg_utils.experiments.mir import budgets
 from peg_utils.experiments.mir import runs as mruns
 from peg_utils.repro import ROOT
 
-TINY = dataclasses.replace(me.config("fast"), seeds=2, episodes=2, curve_points=1, curve_episodes=1)
+TINY = dataclasses.replace(budgets.config("fast"), seeds=2, episodes=2, curve_points=1, curve_episodes=1)
 
 
 class Straight:
@@ -67,8 +67,9 @@ def test_a_killed_call_is_finished_by_the_next_running_only_the_missing_runs(tmp
     monkeypatch.delenv("PEG_DASK_SCHEDULER", raising=False)
     cache = tmp_path / "runs"
     agents = [("PPO", "expert")]
-    child = ("import dataclasses; from peg_utils.experiments.mir import experiment as me, runs as mruns; "
-             "cfg = dataclasses.replace(me.config('fast'), seeds=2, episodes=2, curve_points=1, curve_episodes=1); "
+    child = ("import dataclasses; from peg_utils.experiments.mir import budgets, runs as mruns; "
+             "cfg = dataclasses.replace(budgets.config('fast'), seeds=2, episodes=2, curve_points=1, "
+             "curve_episodes=1); "
              f"mruns.run_agents(cfg, agents={agents!r}, n_jobs=1, cache={str(cache)!r})")
     proc = subprocess.Popen([sys.executable, "-c", child], env={**os.environ, "PYTHONPATH": str(ROOT)},
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -86,3 +87,23 @@ def test_a_killed_call_is_finished_by_the_next_running_only_the_missing_runs(tmp
     assert [r.seed for r in runs] == [0, 1] and len(ran) == 1  # only the missing seed ran
     assert {p.name: p.read_bytes() for p in cache.glob("*.json") if p.name in first} == first  # never rewritten
     assert len(list(cache.glob("*.json"))) == 2
+
+
+def test_carried_over_runs_of_every_budget_are_found_by_todays_plan(tmp_path):
+    from peg_utils.experiments.mir.centred import run_centred
+    from peg_utils.rl.runs import job_key
+
+    old = {"agents": "a" * 64, "centred": "c" * 64}
+    cache = tmp_path / "runs"
+    jobs = {(ma.run_record, cache): [ma.plan(budgets.config(b))[-1] for b in budgets.CONFIGS],
+            (run_centred, cache.with_name("runs_centred")): [("TD3", 4, budgets.config("full"))]}
+    for (fn, folder), items in jobs.items():
+        folder.mkdir()
+        code = old["agents" if fn is ma.run_record else "centred"]
+        for item in items:
+            key = job_key(fn, item, code)
+            (folder / f"{key}.json").write_text(json.dumps({"key": key, "code_hash": code, "result": {}}))
+    assert mruns.carry_over_runs(cache, old, why="settings moved") == {"agents": 3, "centred": 1}
+    names = {p.stem for p in cache.glob("*.json")}
+    assert len(names) == 3 and names <= set().union(*(mruns.plan_keys(budgets.config(b)) for b in budgets.CONFIGS))
+    assert mruns.carry_over_runs(cache, old, why="again") == {"agents": 0, "centred": 0}  # nothing left to carry
