@@ -46,8 +46,12 @@ def test_a_setting_set_aside_by_the_full_runs_is_not_chosen_and_the_text_says_wh
     assert f"{WIDE_TD3!r} is set aside: it did not learn in the full runs." in mp.choice_text(choice)
 
 
-def test_every_budget_uses_the_committed_pilots_choice():
+def test_the_full_and_paper_budgets_use_the_committed_pilots_choice():
     committed = ROOT / "results" / "03_mir_navigation" / "pilots.csv"
     fields = mp.chosen_fields(pd.read_csv(committed))
-    for name, cfg in budgets.CONFIGS.items():
+    for name in ("full", "paper"):
+        cfg = budgets.config(name)
         assert {k: getattr(cfg, k) for k in fields} == fields, f"the {name} budget does not use the pilots' choice"
+    fast = budgets.config("fast")  # the smoke test: the pilots' envs and minibatch, a shorter rollout
+    assert fast.ppo_envs == fields["ppo_envs"] and fast.td3_envs == fields["td3_envs"]
+    assert fast.ppo == dict(fields["ppo"], n_steps=64)
