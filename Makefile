@@ -54,7 +54,7 @@ lint: $(STAMP) ## ruff (pyproject.toml's rules) over peg_utils/, tests/, the dat
 
 test: lint $(STAMP) ## lint, then the unit/property tests and nbval on the notebooks at PEG_BUDGET=fast, in one session
 	$(call timed,test: pytest tests and nbval at PEG_BUDGET=fast, \
-	  $(ONE_THREAD_EACH) PEG_BUDGET=fast PEG_JOBS=1 MPLBACKEND=Agg $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup \
+	  PEG_BUDGET=fast PEG_JOBS=1 MPLBACKEND=Agg $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup \
 	    --nbval-lax --nbval-current-env $(NOTEBOOKS) tests)
 
 # pytest-xdist workers, one per core by default; TEST_WORKERS=0 runs everything in one process.
@@ -63,12 +63,9 @@ test: lint $(STAMP) ## lint, then the unit/property tests and nbval on the noteb
 # and the notebooks are collected first, so the long ones start first and the unit tests fill in around them.
 # The unit tests see neither PEG_BUDGET nor PEG_JOBS (tests/conftest.py).
 TEST_WORKERS ?= auto
-# With a worker per core, each worker and its notebook kernel get one BLAS/OpenMP thread: numpy's and torch's own
-# threads otherwise oversubscribe the cores (notebook 01's IRL cell: 52 s, and 36 s with one thread each; one run each).
-ONE_THREAD_EACH := $(if $(filter 0,$(TEST_WORKERS)),,OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1)
 
 test-unit: $(STAMP) ## pytest tests/ only (TEST_WORKERS processes, default one per core)
-	$(call timed,test-unit: pytest tests, $(ONE_THREAD_EACH) $(PY) -m pytest -q -n $(TEST_WORKERS) tests)
+	$(call timed,test-unit: pytest tests, $(PY) -m pytest -q -n $(TEST_WORKERS) tests)
 
 # --dist loadscope keeps each notebook's cells, in order, in one worker (one kernel per notebook).
 # PEG_JOBS=1: a notebook's own training jobs run in its kernel, as the workers already fill the cores
@@ -76,7 +73,7 @@ test-unit: $(STAMP) ## pytest tests/ only (TEST_WORKERS processes, default one p
 test-notebooks: $(STAMP) ## nbval over notebooks/*.ipynb at PEG_BUDGET=fast (one notebook per worker)
 	$(call timed,test-notebooks: nbval at PEG_BUDGET=fast, \
 	  if [ -z "$(NOTEBOOKS)" ]; then echo "no notebooks yet: nothing to check"; \
-	  else $(ONE_THREAD_EACH) PEG_BUDGET=fast PEG_JOBS=1 MPLBACKEND=Agg $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope \
+	  else PEG_BUDGET=fast PEG_JOBS=1 MPLBACKEND=Agg $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope \
 	         --nbval-lax --nbval-current-env $(NOTEBOOKS); fi)
 
 reproduce: $(STAMP) ## run the notebooks at PEG_BUDGET (default full, in place; refuses uncommitted code); results/summary.md, claims.md, README table

@@ -122,7 +122,6 @@ ALLOWED: dict[str, dict[str, str]] = {
         "on every demonstration), so no collision can be rated safe":
             DESIGN + " (φ_s reads the env's own collision tests; tests/experiments/mir/ checks it)",
         "the same for every demonstration, and what": DESCRIBES,
-        "the Config of every budget uses it": DESIGN,
         "for every run (seeds": DESIGN,
         "at 10 checkpoints of every run": DESIGN,
         "Every test episode's outcome": DESCRIBES,

@@ -202,7 +202,10 @@ def run_parallel(fn: Callable, items: Iterable, desc: str = "runs", n_jobs: int 
         also names the function, the item, the code hash, when this call started and when the job
         finished, plus ``note``), and a job whose record is there is not run again: a run interrupted
         or killed loses only its jobs in flight, and the next call finishes the rest. ``fn`` must then
-        return JSON data (dicts, lists, strings, finite numbers, None).
+        return JSON data (dicts, lists, strings, finite numbers, None). Run locally, each job also has a
+        checkpoint file named in ``$PEG_CHECKPOINT`` (``<cache>/_checkpoints/<job_key>.pkl``, removed once its
+        record is saved): a job that checkpoints its training there (`peg_utils.rl.checkpoint`) loses not even
+        its work in flight.
     note : extra fields of every record this call writes (e.g. the code commit); needs ``cache``
 
     Raises
@@ -300,15 +303,38 @@ def _run_cached(fn: Callable, items: list, cache: Path, desc: str, n_jobs, sched
     if scheduler:  # the cluster's own progress bar; results as they finish, by position in todo
         finished = ((todo[k][0], result) for k, result in
                     _cluster_results(fn, [item for _, item in todo], scheduler, desc, progress, limit))
-    else:
+    else:  # each job may keep a training checkpoint beside its record (`checkpoint`), removed once it is saved
         jobs = Parallel(n_jobs=n_jobs, return_as="generator_unordered", timeout=limit if n_jobs > 1 else None)
-        finished = bar(jobs(delayed(functools.partial(_numbered, fn))(pair) for pair in todo),
-                       total=len(todo), desc=desc, unit="runs", disable=not progress)
+        run = functools.partial(_numbered, functools.partial(_with_checkpoint, fn))
+        calls = (delayed(run)((i, (item, str(_checkpoint(paths[i]))))) for i, item in todo)
+        finished = bar(jobs(calls), total=len(todo), desc=desc, unit="runs", disable=not progress)
     with _quiet_worker_restarts():
         for index, result in finished:  # saved as soon as it is back
             atomic_write(paths[index], _record(fn, items[index], keys[index], code, started, note, result, index, desc))
+            _checkpoint(paths[index]).unlink(missing_ok=True)
             results[index] = result
     return results
+
+
+def _checkpoint(record: Path) -> Path:
+    """Where the job of ``record`` keeps its training checkpoint while it runs (`peg_utils.rl.checkpoint`)."""
+    return record.parent / "_checkpoints" / f"{record.stem}.pkl"
+
+
+def _with_checkpoint(fn: Callable, job):
+    """``fn(item)`` for ``job = (item, path)``, with `checkpoint.CHECKPOINT_VARIABLE` set to the path meanwhile."""
+    from .checkpoint import CHECKPOINT_VARIABLE
+
+    item, path = job
+    before = os.environ.get(CHECKPOINT_VARIABLE)
+    os.environ[CHECKPOINT_VARIABLE] = path
+    try:
+        return fn(item)
+    finally:
+        if before is None:
+            os.environ.pop(CHECKPOINT_VARIABLE)
+        else:
+            os.environ[CHECKPOINT_VARIABLE] = before
 
 
 @contextlib.contextmanager

@@ -13,8 +13,10 @@ Generic over any gymnasium env with a ``Box`` observation and any reward callabl
 from __future__ import annotations
 
 import contextlib
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
@@ -187,7 +189,8 @@ def torch_threads(n: int):
 
 
 def train(algo, venv: VecEnv, total_timesteps: int, seed: int = 0, progress: bool = True,
-          desc: str = "training", threads: int = 1, callback: BaseCallback | None = None, **algo_kwargs):
+          desc: str = "training", threads: int = 1, callback: BaseCallback | None = None, checkpoint=None,
+          checkpoint_seconds: float | None = None, **algo_kwargs):
     """Train ``algo`` (an sb3 class or its name: "PPO", "SAC", "TD3", ...) on ``venv``.
 
     Parameters
@@ -204,12 +207,17 @@ def train(algo, venv: VecEnv, total_timesteps: int, seed: int = 0, progress: boo
         torch threads during training (1 by default: the machine is shared).
     callback : sb3 callback, optional
         Called during training besides the progress bar (e.g. a `SuccessCurve`).
+    checkpoint : path, optional
+        A file for the training state (`peg_utils.rl.checkpoint`), saved every ``checkpoint_seconds``
+        (default `checkpoint.CHECKPOINT_SECONDS`). If it holds a state, training goes on from there (``venv``
+        and the algorithm's settings are then the saved ones), ``callback`` gets its saved state back, and
+        the result is the model an uninterrupted run gives. The file is left for the caller to remove.
     **algo_kwargs
         Passed to the algorithm, e.g. ``n_steps=512`` or ``policy_kwargs=...``.
 
     Returns
     -------
-    The trained sb3 model.
+    The trained sb3 model; its ``trained_seconds`` is the wall time of training over every sitting.
     """
     import stable_baselines3
 
@@ -220,11 +228,27 @@ def train(algo, venv: VecEnv, total_timesteps: int, seed: int = 0, progress: boo
     if int(total_timesteps) != total_timesteps or total_timesteps < 1:
         raise ValueError(f"total_timesteps must be a positive integer, got {total_timesteps}")
     algo_kwargs.setdefault("policy", "MlpPolicy")
+    from . import checkpoint as ckpt
+
     with torch_threads(threads):
-        model = algo(env=venv, seed=seed, verbose=0, device="cpu", **algo_kwargs)
+        saved = ckpt.load(checkpoint) if checkpoint is not None and Path(checkpoint).exists() else None
+        if saved is None:
+            model = algo(env=venv, seed=seed, verbose=0, device="cpu", **algo_kwargs)
+        else:
+            venv.close()
+            model = saved["model"]
+            if callback is not None:
+                vars(callback).update(saved["callback"])
         model.set_logger(silent_logger())
         callbacks = [TqdmCallback(int(total_timesteps), desc)] if progress else []
-        model.learn(int(total_timesteps), callback=callbacks + ([callback] if callback is not None else []))
+        callbacks += [callback] if callback is not None else []
+        if checkpoint is not None:
+            clock = ckpt.checkpointer(checkpoint, callback, saved["trained_seconds"] if saved else 0.0,
+                                      checkpoint_seconds if checkpoint_seconds is not None else ckpt.CHECKPOINT_SECONDS)
+            callbacks.append(clock)
+        start = time.perf_counter()
+        model.learn(int(total_timesteps) - model.num_timesteps, callback=callbacks, reset_num_timesteps=saved is None)
+        model.trained_seconds = clock.trained_seconds() if checkpoint is not None else time.perf_counter() - start
     return model
 
 

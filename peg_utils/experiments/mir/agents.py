@@ -14,18 +14,20 @@ robot's final distance to the goal; on the PeGLearn reward also the learned rewa
 the training env's terminal-state rule), so the notebook can say where failing policies end. A run
 is saved as a small JSON record (`run_record`, `AgentRun.from_record`): the files under
 ``results/03_mir_navigation/runs/`` are the runs themselves, and a call with the same Config and code
-skips the runs whose file is there (`report.run_agents`' ``cache``).
+skips the runs whose file is there (`report.run_agents`' ``cache``). Such a run also checkpoints its training
+(``$PEG_CHECKPOINT``, `peg_utils.rl.checkpoint`), so a run longer than one sitting resumes where it stopped.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import time
+import os
 from dataclasses import dataclass
 
 import numpy as np
 
 from peg_utils.rewards import RewardModel
+from peg_utils.rl.checkpoint import CHECKPOINT_VARIABLE
 from peg_utils.rl.sb3 import SuccessRate, success_interval
 
 from . import experiment as me
@@ -148,11 +150,10 @@ def run_agent(job: tuple[str, str, int, me.Config]) -> AgentRun:
     res, reward_range = fit_reward(seed, cfg) if kind == "peglearn" else (None, None)
     steps = cfg.ppo_steps if algo == "PPO" else cfg.td3_steps
     curve = SuccessCurve(me.MirNavEnv, steps, cfg.curve_points, cfg.curve_episodes, seed=CURVE_SEED)
-    start = time.perf_counter()
     policy = me.train_agent(algo, res.reward if res else None, reward_range, steps, seed=seed, progress=False,
                             callback=curve, gamma=cfg.gamma, n_envs=cfg.ppo_envs if algo == "PPO" else cfg.td3_envs,
-                            td3=cfg.td3, ppo=cfg.ppo)
-    seconds = time.perf_counter() - start - curve.seconds
+                            td3=cfg.td3, ppo=cfg.ppo, checkpoint=os.environ.get(CHECKPOINT_VARIABLE))
+    seconds = policy.trained_seconds - curve.seconds
     episodes = evaluate_episodes(policy, cfg.episodes, reward_fn=res.reward if res else None, reward_range=reward_range,
                              gamma=cfg.gamma)
     return AgentRun(algo, kind, seed, steps, episodes_success(episodes), curve.points, seconds,

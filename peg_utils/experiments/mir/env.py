@@ -1,47 +1,46 @@
 """MiR100 navigation with obstacles in PyBullet: a replica of robo-gym's ObstacleAvoidanceMir100 (Sec. 4.2).
 
-The paper's environment is robo-gym's Gazebo MiR100 (App. "MiR100 Navigation Experiment"). This module
-rebuilds its task with a kinematic robot in a PyBullet ``DIRECT`` client (one per env, no
-``stepSimulation``). Facts taken from the robo-gym, robo-gym-robot-servers and mir_robot sources:
+The paper's environment is robo-gym's Gazebo MiR100 (App. "MiR100 Navigation Experiment"). This module rebuilds its
+task with a kinematic robot in a PyBullet ``DIRECT`` client (one per env, no ``stepSimulation``). Facts taken from
+the robo-gym, robo-gym-robot-servers and mir_robot sources:
 
-- Room (``lab_6x8.world``): four walls 0.15 m thick and 0.5 m high, centred on x = +-2.925 (8 m long)
-  and y = +-3.925 (6 m long), so the free interior is 5.7 m x 7.7 m. (The world file shifts the whole
-  room by (-0.027, 0.014) m; we keep it centred on the origin.)
-- Robot: a 0.9 m x 0.58 m box (``mir100_utils``), 0.352 m high, whose pose (x, y, yaw) is its centre.
-  Differential drive at 10 Hz; the MiR diff-drive controller limits speeds to 1.0 m/s and 1.5 rad/s and
-  accelerations to 2.0 m/s^2 and 2.5 rad/s^2. The action in [-1, 1]^2 is scaled by (0.5 m/s, 0.7 rad/s)
-  into the (linear, angular) velocity command, held for the whole step.
-- Lidar: two SICK S300 scanners (541 beams over 270 deg, 0.05-29 m) at (0.4288, 0.2358) yawed +45 deg
-  and at (-0.3548, -0.2352) yawed -135 deg, 0.1914 m above the floor. The robot server keeps front
-  beams 30..530 and back beams 10..520 (1012 beams, front first); the env keeps the 16 beams at
-  ``round(linspace(0, 1011, 16))`` of that list (``downsample_list_to_len``), clipped to [0.05, 29] m.
-- Observation (20-D, float32): ``[p, theta, v, w, lidar_1..lidar_16]``: goal distance (m) and bearing
-  in the robot frame (rad, in [-pi, pi)), the measured linear (m/s) and angular (rad/s) velocity after
-  the step, and the 16 ranges (m).
-- Layout from the env's seed (robo-gym's order of draws): robot x ~ U[-2, 2], y ~ U[-3.1, -2.1] or
-  U[2.1, 3.1] (fair coin), yaw ~ U[-pi, pi]; goal x ~ U[-2, 2], y in the opposite band; three 0.5 m cubes
-  at x ~ U[-2.4, -1.5], U[-0.5, 0.5], U[1.5, 2.4], y ~ U[-1, 1], yaw ~ U[-pi, pi]. (robo-gym draws the
-  coin from numpy's global generator; here everything comes from ``self.np_random``. Its minimum
-  start-goal distance of 1 m always holds for opposite bands, 4.2 m apart.)
-- Reward: ``50 * (d_prev - d) - (0.30 |a_lin| + 0.03 |a_ang|)`` with d the robot-goal distance and a the
-  unscaled action; the progress term is 0 on an episode's first step (robo-gym has no previous distance
-  then). Collision sets the reward to -200 and terminates; the goal (d < 0.2 m) sets it to +100 and
-  terminates (goal checked last, so it wins a tie); 500 steps truncate (not terminate).
-- Collision, robo-gym's three tests: (i) robot contact with a wall or cube: ``getClosestPoints`` at
-  distance 0 (only for bodies within reach of the robot's circumscribed circle, which changes nothing);
-  (ii) a scanner beam below 0.15 m: robo-gym takes the minimum over all 1012 beams, which we compute
-  exactly up to the 0.5 deg beam spacing as the distance from each scanner to the nearest wall or cube
-  face (the unscanned sector behind each scanner lies inside the robot box, except a sliver at most
-  1.8 cm in front of the front face); it implies "any of the 16 observed ranges < 0.15 m";
-  (iii) a robot corner within 0.40 m of a cube's centre (``_robot_close_to_sim_obstacle``).
-- Pose update: each velocity ramps towards its command at the acceleration limit, so the step's
-  travelled distance and heading change are the exact integrals of the ramp; the robot then moves
-  along the circular arc with that length and turn (exact for constant velocities). Velocities are
-  noise-free (Gazebo's odometry and scanners add small noise).
-- PyBullet: every body is static (mass 0) and only queried. The scanner rays are cast against
-  triangle-mesh copies of the walls and cubes (ranges match exact 2-D ray casting to 1e-5 m, except
-  beams passing within ~0.05 mm of a box edge, which may hit or miss it), and the contact test uses
-  box shapes, exact at distance 0 (see ``MirNavEnv._body``).
+- Room (``lab_6x8.world``): four walls 0.15 m thick and 0.5 m high, centred on x = +-2.925 (8 m long) and y =
+  +-3.925 (6 m long), so the free interior is 5.7 m x 7.7 m. (The world file shifts the whole room by (-0.027,
+  0.014) m; we keep it centred on the origin.)
+- Robot: a 0.9 m x 0.58 m box (``mir100_utils``), 0.352 m high, whose pose (x, y, yaw) is its centre. Differential
+  drive at 10 Hz; the MiR diff-drive controller limits speeds to 1.0 m/s and 1.5 rad/s and accelerations to 2.0
+  m/s^2 and 2.5 rad/s^2. The action in [-1, 1]^2 is scaled by (0.5 m/s, 0.7 rad/s) into the (linear, angular)
+  velocity command, held for the whole step.
+- Lidar: two SICK S300 scanners (541 beams over 270 deg, 0.05-29 m) at (0.4288, 0.2358) yawed +45 deg and at
+  (-0.3548, -0.2352) yawed -135 deg, 0.1914 m above the floor. The robot server keeps front beams 30..530 and back
+  beams 10..520 (1012 beams, front first); the env keeps the 16 beams at ``round(linspace(0, 1011, 16))`` of that
+  list (``downsample_list_to_len``), clipped to [0.05, 29] m.
+- Observation (20-D, float32): ``[p, theta, v, w, lidar_1..lidar_16]``: goal distance (m) and bearing in the robot
+  frame (rad, in [-pi, pi)), the measured linear (m/s) and angular (rad/s) velocity after the step, and the 16
+  ranges (m).
+- Layout from the env's seed (robo-gym's order of draws): robot x ~ U[-2, 2], y ~ U[-3.1, -2.1] or U[2.1, 3.1] (fair
+  coin), yaw ~ U[-pi, pi]; goal x ~ U[-2, 2], y in the opposite band; three 0.5 m cubes at x ~ U[-2.4, -1.5],
+  U[-0.5, 0.5], U[1.5, 2.4], y ~ U[-1, 1], yaw ~ U[-pi, pi]. (robo-gym draws the coin from numpy's global generator;
+  here everything comes from ``self.np_random``. Its minimum start-goal distance of 1 m always holds for opposite
+  bands, 4.2 m apart.)
+- Reward: ``50 * (d_prev - d) - (0.30 |a_lin| + 0.03 |a_ang|)`` with d the robot-goal distance and a the unscaled
+  action; the progress term is 0 on an episode's first step (robo-gym has no previous distance then). Collision sets
+  the reward to -200 and terminates; the goal (d < 0.2 m) sets it to +100 and terminates (goal checked last, so it
+  wins a tie); 500 steps truncate (not terminate).
+- Collision, robo-gym's three tests: (i) robot contact with a wall or cube: ``getClosestPoints`` at distance 0 (only
+  for bodies within reach of the robot's circumscribed circle, which changes nothing); (ii) a scanner beam below
+  0.15 m: robo-gym takes the minimum over all 1012 beams, which we compute exactly up to the 0.5 deg beam spacing as
+  the distance from each scanner to the nearest wall or cube face (the unscanned sector behind each scanner lies
+  inside the robot box, except a sliver at most 1.8 cm in front of the front face); it implies "any of the 16
+  observed ranges < 0.15 m"; (iii) a robot corner within 0.40 m of a cube's centre
+  (``_robot_close_to_sim_obstacle``).
+- Pose update: each velocity ramps towards its command at the acceleration limit, so the step's travelled distance
+  and heading change are the exact integrals of the ramp; the robot then moves along the circular arc with that
+  length and turn (exact for constant velocities). Velocities are noise-free (Gazebo's odometry and scanners add
+  small noise).
+- PyBullet: every body is static (mass 0) and only queried. The scanner rays are cast against triangle-mesh copies
+  of the walls and cubes (ranges match exact 2-D ray casting to 1e-5 m, except beams within ~0.05 mm of a box edge,
+  which may hit or miss it), and the contact test uses box shapes, exact at distance 0 (``MirNavEnv._body``).
 """
 
 from __future__ import annotations
@@ -148,11 +147,10 @@ def cube_corners(x: float, y: float, yaw: float) -> np.ndarray:
 
 
 def safety_clearance(x: float, y: float, yaw: float, obstacles) -> float:
-    """Margin (m) of the robot at (x, y, yaw) to robo-gym's collision tests (module doc); < 0 iff ``collided()``.
-
-    The minimum of (ii) the scanners' range to the nearest surface (all 1012 beams) minus COLLISION_RANGE,
-    (iii) a corner's distance to a cube centre minus SAFETY_RADIUS, (i) the footprint's gap to the walls
-    and cubes. ``obstacles`` is (3, 3): cube x, y, yaw."""
+    """Margin (m) of the robot at (x, y, yaw) to robo-gym's collision tests (module doc); < 0 iff ``collided()``:
+    the minimum of (ii) the scanners' range to the nearest surface (all 1012 beams) minus COLLISION_RANGE, (iii) a
+    corner's distance to a cube centre minus SAFETY_RADIUS, (i) the footprint's gap to the walls and cubes.
+    ``obstacles`` is (3, 3): cube x, y, yaw."""
     scanners, corners = to_room(x, y, yaw, _SCANNER_XY), box_corners(x, y, yaw)
     margins = [min(wall_distance(px, py) for px, py in scanners) - COLLISION_RANGE,
                min(wall_distance(px, py) for px, py in corners)]
@@ -169,13 +167,9 @@ def safety_clearance(x: float, y: float, yaw: float, obstacles) -> float:
 class MirNavEnv(gym.Env):
     """MiR100 goal reaching among 3 cubes in a 5.7 m x 7.7 m room, replicating robo-gym (module doc).
 
-    Parameters
-    ----------
-    max_steps : int, default 500
-        Truncation horizon (robo-gym's ``max_episode_steps``).
-    action_scale : (float, float), default (0.5, 0.7)
-        Linear (m/s) and angular (rad/s) command per unit action; commands beyond the speed limits
-        (1.0 m/s, 1.5 rad/s) are clipped.
+    ``max_steps`` (default 500): the truncation horizon (robo-gym's ``max_episode_steps``); ``action_scale``
+    (default (0.5, 0.7)): linear (m/s) and angular (rad/s) command per unit action, clipped at the speed
+    limits (1.0 m/s, 1.5 rad/s). A pickled env (a training checkpoint) rebuilds its PyBullet world.
 
     Observation ``[p, theta, v, w, lidar_1..lidar_16]`` (20-D float32); action in [-1, 1]^2 (clipped).
     ``reset(seed=..., options={...})`` accepts ``start_pose=(x, y, yaw)``, ``goal=(x, y)`` and
@@ -206,22 +200,28 @@ class MirNavEnv(gym.Env):
         self._ray_to = np.hstack([origin + LIDAR_MAX * np.stack([np.cos(angle), np.sin(angle)], 1), height])
         self._client = pb.connect(pb.DIRECT)
         self._walls, self._robot, self._cubes = self._build_world()
-        self.pose = (0.0, 0.0, 0.0)
-        self.v = self.w = 0.0
-        self.goal = np.zeros(2)
-        self.obstacles = np.zeros((N_OBSTACLES, 3))
+        self.pose, self.v, self.w = (0.0, 0.0, 0.0), 0.0, 0.0
+        self.goal, self.obstacles = np.zeros(2), np.zeros((N_OBSTACLES, 3))
         self._goal_xy, self._cube_poses = (0.0, 0.0), []
         self.t, self._prev_distance = 0, None
 
+    def __getstate__(self):  # all but the PyBullet world
+        return {k: v for k, v in self.__dict__.items() if k not in ("_client", "_walls", "_robot", "_cubes")}
+
+    def __setstate__(self, state):  # the world rebuilt, with the cubes and the robot where they were
+        self.__dict__.update(state, _client=pb.connect(pb.DIRECT))
+        self._walls, self._robot, self._cubes = self._build_world()
+        for bodies, (x, y, yaw) in zip(self._cubes[:len(self._cube_poses)], self._cube_poses):
+            for body in bodies:
+                self._place(body, x, y, CUBE_SIZE / 2, yaw)
+        self._place(self._robot, *self.pose[:2], ROBOT_SIZE[2] / 2, self.pose[2])
+
     # ---- world -------------------------------------------------------------------------------------
     def _body(self, boxes, group, mesh=False):
-        """A static body made of boxes ``[(centre, half_extents), ...]``: box shapes, or one triangle mesh.
-
-        Triangle meshes make ``rayTestBatch`` exact up to box edges (against convex boxes Bullet's ray
-        test rounds the edges by the collision margin: mm errors, and misses of beams clipping a corner);
-        box shapes make ``getClosestPoints`` exact at distance 0 (a mesh reports contact up to ~1 mm
-        early). Each obstacle therefore has both, the rays seeing only ``_RAY_GROUP``.
-        """
+        """A static body of boxes ``[(centre, half_extents), ...]``: box shapes, or one triangle mesh. Meshes make
+        ``rayTestBatch`` exact up to box edges (Bullet rounds convex boxes' edges by its margin: mm errors); boxes
+        make ``getClosestPoints`` exact at distance 0 (a mesh reports contact ~1 mm early). Each obstacle has
+        both, the rays seeing only ``_RAY_GROUP``."""
         cid = self._client
         if mesh:
             corners = [(sx, sy, sz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]

@@ -160,10 +160,10 @@ def make_venv(algo: str, reward_fn=None, reward_range=None, seed: int = 0, *, n_
 
 
 def train_agent(algo: str, reward_fn, reward_range, timesteps: int, seed: int = 0, progress: bool = True,
-                callback=None, *, gamma: float, n_envs: int, td3: dict, ppo: dict):
+                callback=None, *, gamma: float, n_envs: int, td3: dict, ppo: dict, checkpoint=None):
     """Train PPO (sb3 defaults but ``gamma`` and ``ppo``) or TD3 (``td3`` with ``action_noise``, the Gaussian
     exploration noise's sigma) on the expert (``reward_fn=None``) or a learned reward; the settings are a
-    Config's (`budgets`)."""
+    Config's (`budgets`). With a ``checkpoint`` file the training resumes from it (`peg_utils.rl.sb3.train`)."""
     from peg_utils.rl.sb3 import train
 
     if algo not in ("PPO", "TD3"):
@@ -179,7 +179,8 @@ def train_agent(algo: str, reward_fn, reward_range, timesteps: int, seed: int = 
         sigma = settings.pop("action_noise")
         kwargs.update(settings, buffer_size=min(1_000_000, int(timesteps)),
                       action_noise=NormalActionNoise(np.zeros(2), sigma * np.ones(2)))
-    return train(algo, venv, timesteps, seed=seed, desc=algo, progress=progress, callback=callback, **kwargs)
+    return train(algo, venv, timesteps, seed=seed, desc=algo, progress=progress, callback=callback,
+                 checkpoint=checkpoint, **kwargs)
 
 
 def map_layout(seed: int = TEST_SEED) -> dict:

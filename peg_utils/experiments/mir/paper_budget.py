@@ -5,8 +5,8 @@ sitting; the budget rule (`report.budget_verdicts`) says whether its curves have
 The paper-budget runs are the same jobs (`agents.run_record`) under the ``paper`` Config, run by one resumable command,
 ``python -m peg_utils.experiments.mir.paper_budget`` (one record per run under ``results/03_mir_navigation/runs/``,
 beside the full budget's: a record's name holds its Config). Notebook 03 reads whichever of their records are
-there and trains none of them, so its own run time does not grow. TD3 at 3e6 steps is not run here
-(`text` says what it would cost at the measured speed).
+there and trains none of them, so its own run time does not grow. TD3 at 3e6 steps (``--algo TD3``) takes
+several sittings; the notebook does not show it yet (`text` says what it costs at the measured speed).
 """
 
 from __future__ import annotations
@@ -23,8 +23,10 @@ from . import report as mr
 from . import runs as mruns
 from .agents import AgentRun, plan, run_record
 
-#: The agents run at the paper's budget.
+#: The agents run at the paper's budget; TD3's, at about 3.4 h a run, are run by ``--algo TD3`` over several sittings
+#: (each run checkpoints its training, `peg_utils.rl.checkpoint`) and are not yet part of the notebook.
 AGENTS = (("PPO", "expert"), ("PPO", "peglearn"))
+TD3_AGENTS = (("TD3", "expert"), ("TD3", "peglearn"))
 
 
 def recorded(cache, cfg: me.Config | None = None) -> list[AgentRun]:
@@ -125,6 +127,8 @@ def rows(longer_table: pd.DataFrame, diff: dict | None, cfg: me.Config) -> list[
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n-jobs", type=int, default=None, help="parallel runs (default: one per core)")
+    parser.add_argument("--algo", choices=("PPO", "TD3"), default="PPO",
+                        help="the agents to run (default PPO; TD3's runs resume from their checkpoints)")
     args = parser.parse_args(argv)
     import os
 
@@ -134,10 +138,11 @@ def main(argv=None) -> None:
     from peg_utils.rl.runs import run_parallel
 
     cfg = budgets.config("paper")
-    jobs = sorted(plan(cfg, AGENTS), key=lambda j: (j[2], j[1]))  # expert and PeGLearn interleaved by seed
-    run_parallel(run_record, jobs, desc="PPO at 3e6 steps", n_jobs=args.n_jobs,
+    agents = AGENTS if args.algo == "PPO" else TD3_AGENTS
+    jobs = sorted(plan(cfg, agents), key=lambda j: (j[2], j[1]))  # expert and PeGLearn interleaved by seed
+    run_parallel(run_record, jobs, desc=f"{args.algo} at 3e6 steps", n_jobs=args.n_jobs,
                  cache=repro.runs_cache("03_mir_navigation"), note={"commit": repro.stamp_commit()})
-    for run in recorded(repro.runs_cache("03_mir_navigation"), cfg):
+    for run in mruns.recorded_runs(repro.runs_cache("03_mir_navigation"), cfg, agents):
         print(run.agent, run.seed, run.success.rate)
 
 

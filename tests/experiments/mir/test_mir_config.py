@@ -51,7 +51,7 @@ class Recorder:
             self.calls.append(("graph", repr(graph.edges()), repr(graph.eps))) or Result())))
         monkeypatch.setattr(me, "make_venv", record("make_venv"))
         monkeypatch.setattr(ma, "evaluate_episodes", record("evaluate", lambda *a, **k: {"outcome": ["goal"]}))
-        monkeypatch.setattr(sb3, "train", record("train"))
+        monkeypatch.setattr(sb3, "train", record("train", lambda *a, **k: type("M", (), {"trained_seconds": 0.0})()))
         monkeypatch.setattr(sb3, "SuccessCurve",
                             record("curve", lambda *a, **k: type("C", (), {"points": [], "seconds": 0.0})()))
 

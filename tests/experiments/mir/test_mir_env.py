@@ -373,6 +373,31 @@ def test_same_seed_same_layout_and_observations():
         b.close()
 
 
+def test_a_pickled_env_goes_on_exactly_as_the_original():
+    import pickle
+
+    a = MirNavEnv()
+    acts = np.random.default_rng(2).uniform(-1, 1, (300, 2)).astype(np.float32)
+    a.reset(seed=21)
+    for act in acts[:20]:
+        a.step(act)
+    b = pickle.loads(pickle.dumps(a))   # mid-episode: the pose, the cubes and the generator travel
+    try:
+        assert b._client != a._client    # its own PyBullet world
+        steps = 0
+        for act in acts[20:]:
+            sa, sb = a.step(act), b.step(act)
+            np.testing.assert_array_equal(sa[0], sb[0])
+            assert sa[1:4] == sb[1:4] and sa[4]["final_status"] == sb[4]["final_status"]
+            steps += 1
+            if sa[2] or sa[3]:
+                np.testing.assert_array_equal(a.reset()[0], b.reset()[0])  # the seeded stream goes on too
+        assert steps == 280
+    finally:
+        a.close()
+        b.close()
+
+
 def test_random_layouts_follow_robo_gym_ranges(env):
     bands = set()
     for seed in range(200):
