@@ -5,8 +5,9 @@ imports (`runs.job_key`), so any edit to that code gives every run a new name an
 again. When an edit is shown not to change what a job computes (e.g. settings moved out of the job's
 modules while every item stays equal), `carry_over` renames the records to today's names instead of
 re-running hours of training. Each record keeps its result, its item and when and by which commit it
-was written; its ``key`` and ``code_hash`` become today's, and ``carried_over`` keeps the old ones with
-the reason, so a reader sees which code produced the result.
+was written; its ``key`` and ``code_hash`` become today's, and ``carried_over`` lists the old ones with
+the reason, oldest first (a record may be carried more than once), so a reader sees which code produced
+the result.
 """
 
 from __future__ import annotations
@@ -40,7 +41,9 @@ def carry_over(fn: Callable, items: Iterable, cache: Path | str, old_code: str, 
         record = load_record(old)
         if record.get("code_hash") != old_code:
             raise ValueError(f"{old} records code hash {record.get('code_hash')!r}, not {old_code!r}")
-        carried = {"key": record["key"], "code_hash": old_code, "why": why, **(note or {})}
+        earlier = record.get("carried_over", [])  # the first carried records held one entry, not a list
+        carried = [*([earlier] if isinstance(earlier, dict) else earlier),
+                   {"key": record["key"], "code_hash": old_code, "why": why, **(note or {})}]
         record.update(key=new.stem, code_hash=code, carried_over=carried)
         atomic_write(new, json.dumps(record, indent=1, allow_nan=False) + "\n")
         old.unlink()

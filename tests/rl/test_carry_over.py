@@ -41,8 +41,8 @@ def test_carried_records_are_found_under_todays_code_and_keep_what_wrote_them(tm
         record = load_record(path)
         old = before[record["item"]]
         assert record["key"] == path.stem and record["code_hash"] == today
-        assert record["carried_over"] == {"key": old["key"], "code_hash": OLD, "why": "only settings moved",
-                                          "by": "def5678"}
+        assert record["carried_over"] == [{"key": old["key"], "code_hash": OLD, "why": "only settings moved",
+                                           "by": "def5678"}]
         assert {k: record[k] for k in ("result", "commit", "finished", "call_started")} == \
                {k: old[k] for k in ("result", "commit", "finished", "call_started")}
     run_parallel(counted, items[2:], n_jobs=1, progress=False, cache=cache)  # the uncarried one runs again
@@ -70,3 +70,16 @@ def test_carry_over_refuses_to_overwrite_a_mismatch_or_no_reason(tmp_path, monke
         carry_over(counted, items, cache, OLD, why="x")
     assert old.exists() and len(list(cache.glob("*.json"))) == 2          # both kept
     assert carry_over(counted, [(str(log), 7)], cache, OLD, why="x") == []  # no old record: nothing to do
+
+
+def test_a_record_carried_again_keeps_every_earlier_carry(tmp_path, monkeypatch):
+    monkeypatch.delenv(SCHEDULER_VARIABLE, raising=False)
+    cache, items = tmp_path / "cache", [(str(tmp_path / "log"), 2)]
+    saved_under_old_code(monkeypatch, cache, items)
+    (path,) = cache.glob("*.json")
+    first = {"key": "k0", "code_hash": "1" * 64, "why": "an earlier move"}
+    for earlier in (first, [first]):  # one entry (as the first carried records hold it) or a list
+        path.write_text(json.dumps(dict(load_record(path), carried_over=earlier, code_hash=OLD)))
+        (moved,) = carry_over(counted, items, cache, OLD, why="again")
+        assert [c["why"] for c in load_record(moved)["carried_over"]] == ["an earlier move", "again"]
+        moved.rename(path)
