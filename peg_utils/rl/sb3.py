@@ -69,6 +69,14 @@ class LearnedRewardVecEnv(VecEnvWrapper):
         super().__init__(venv)
         self.reward_fn, self.gamma, self.reward_range, self.success_key = reward_fn, float(gamma), (lo, hi), success_key
 
+    def __getstate__(self):  # sb3 keeps the class's members, which do not pickle; `__setstate__` reads them again
+        return {k: v for k, v in self.__dict__.items() if k != "class_attributes"}
+
+    def __setstate__(self, state):
+        import inspect
+
+        self.__dict__.update(state, class_attributes=dict(inspect.getmembers(type(self))))
+
     def reset(self):
         return self.venv.reset()
 

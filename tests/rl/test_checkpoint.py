@@ -10,7 +10,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 
 from peg_utils.experiments.mir.env import MirNavEnv
 from peg_utils.rl import checkpoint as ckpt
-from peg_utils.rl.sb3 import SuccessCurve, train
+from peg_utils.rl.sb3 import LearnedRewardVecEnv, SuccessCurve, train
 
 SETTINGS = {
     "TD3": {"total": 300, "kwargs": lambda: {"learning_starts": 50, "buffer_size": 300, "batch_size": 32,
@@ -35,6 +35,8 @@ class StoppingCurve(SuccessCurve):
 
 def run(algo, curve, **extra):
     venv = make_vec_env(MirNavEnv, n_envs=2, seed=0)
+    if algo == "TD3":  # one of the two on a learned reward, whose env wrapper must travel too
+        venv = LearnedRewardVecEnv(venv, lambda X: -X[:, 0] / 10, 0.99, (-1.0, 0.0))
     model = train(algo, venv, SETTINGS[algo]["total"], seed=3, progress=False, callback=curve,
                   **SETTINGS[algo]["kwargs"](), **extra)
     return {k: v.clone() for k, v in model.policy.state_dict().items()}
