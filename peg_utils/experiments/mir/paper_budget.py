@@ -23,7 +23,7 @@ from . import report as mr
 from . import runs as mruns
 from .agents import AgentRun, plan, run_record
 
-#: The agents run at the paper's budget; TD3's, at about 3.4 h a run, are run by ``--algo TD3`` over several sittings
+#: The agents run at the paper's budget; TD3's, hours a run, are run by ``--algo TD3`` over several sittings
 #: (each run checkpoints its training, `peg_utils.rl.checkpoint`) and are not yet part of the notebook.
 AGENTS = (("PPO", "expert"), ("PPO", "peglearn"))
 TD3_AGENTS = (("TD3", "expert"), ("TD3", "peglearn"))
