@@ -1,5 +1,8 @@
 """peg_utils.rl.runs: local joblib runs and the same calls on a Dask cluster (a LocalCluster here)."""
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -244,3 +247,31 @@ def test_the_code_fingerprint_ignores_comments_docstrings_and_layout_but_not_cod
     assert code_fingerprint(source) != code_fingerprint(source.replace(b"def f(x)", b"def f(y)"))
     assert code_fingerprint(only_doc) == code_fingerprint(b"def f(x):\n    pass\n")
     assert code_fingerprint(b'x = "a string that is data"\n') != code_fingerprint(b'x = "other data"\n')
+
+
+def leaves_a_checkpoint(k):
+    """Write a file where `$PEG_CHECKPOINT` says (as a training run checkpoints) and return that path."""
+    import os
+    from pathlib import Path
+
+    path = Path(os.environ["PEG_CHECKPOINT"])
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(str(k))
+    return str(path)
+
+
+def test_a_cached_job_gets_a_checkpoint_file_beside_its_record_removed_once_saved(tmp_path, monkeypatch):
+    from peg_utils.rl.checkpoint import CHECKPOINT_VARIABLE
+
+    monkeypatch.delenv(SCHEDULER_VARIABLE, raising=False)
+    monkeypatch.delenv(CHECKPOINT_VARIABLE, raising=False)
+    cache = tmp_path / "cache"
+    for n_jobs in (1, 2):
+        paths = run_parallel(leaves_a_checkpoint, [n_jobs * 10, n_jobs * 10 + 1], n_jobs=n_jobs, progress=False,
+                             cache=cache)
+        records = {p.stem for p in cache.glob("*.json")}
+        assert {Path(p).parent for p in paths} == {cache / "_checkpoints"} and {Path(p).stem for p in paths} <= records
+        assert not any(Path(p).exists() for p in paths)  # removed once the record was written
+    assert CHECKPOINT_VARIABLE not in os.environ          # set only while a job runs
+    with pytest.raises(KeyError):
+        run_parallel(leaves_a_checkpoint, [1], n_jobs=1, progress=False)  # an uncached job has no checkpoint
