@@ -69,6 +69,8 @@ def one_worker_cluster(monkeypatch):
                                      dashboard_address=None) as cluster:
         monkeypatch.setenv(SCHEDULER_VARIABLE, cluster.scheduler_address)
         yield cluster
+        with distributed.Client(cluster) as client:  # a killed worker's restart must end before the cluster closes
+            client.wait_for_workers(1, timeout=60)   # (closing amid it raised "can only join a started process")
 
 
 def test_tasks_go_to_a_one_worker_one_thread_cluster_not_the_caller(one_worker_cluster):
