@@ -285,6 +285,20 @@ def means_beside_paper(means: pd.DataFrame) -> tuple[dict, dict]:
     return series, errors
 
 
+def same_edges_as_paper(graph, batch: int) -> bool:
+    """Whether ``graph`` has exactly the paper's edges for ``batch`` (`paper.DRIVING_EDGES`), weights aside."""
+    return {(u, v) for u, v, _ in graph.edges()} == set(paper.DRIVING_EDGES.value[batch])
+
+
+def draw_means_beside_paper(ax, means: pd.DataFrame) -> None:
+    """The marginal means +- SE per agent, ours beside the paper's (hatched), on ``ax`` (`means_beside_paper`)."""
+    from peg_utils.plotting import bar_chart
+
+    series, errors = means_beside_paper(means)
+    bar_chart(list(AGENTS), series, ax=ax, errors=errors, ylabel="marginal mean", title="marginal means +- SE",
+              hatched=("paper",), colors=dict.fromkeys(series, "#4d4d4d"))
+
+
 def rank_agreement(a, b) -> np.ndarray:
     """Kendall's tau-a of two level vectors along the last axis: the mean over spec pairs of
     sign(a_i - a_j) * sign(b_i - b_j) (a tie counts 0). 1: the same order, -1: reversed, 0: unrelated."""

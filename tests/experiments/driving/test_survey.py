@@ -456,3 +456,14 @@ def test_the_paper_comparison_lines_set_each_number_beside_the_papers():
     assert "- PH per batch: {1: 0.2, 2: 0.4, 3: 0.6}" in lines
     assert "H1 accepted in 0.9% of 5000 studies (false positives), main model: 100.0% of 500" in lines[2]
     assert "7.3% of the null studies (nominal 5%)" in lines[3] and "0.60 with the eq. 2 weights, 1.20" in lines[4]
+
+
+def test_same_edges_as_paper_compares_the_edge_sets_only():
+    from peg_utils import paper
+    from peg_utils.experiments.driving import analysis as sa
+    from peg_utils.peglearn import PerformanceGraph
+
+    edges = paper.DRIVING_EDGES.value[2]
+    specs = ["phi1", "phi2", "phi3"]
+    assert sa.same_edges_as_paper(PerformanceGraph.from_edges(specs, [(u, v, 0.3) for u, v in edges]), 2)
+    assert not sa.same_edges_as_paper(PerformanceGraph.from_edges(specs, [(u, v, 1.0) for u, v in edges[:-1]]), 2)
