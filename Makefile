@@ -28,9 +28,10 @@ setup: $(STAMP) ## build .venv from environment.lock (hash-checked) and install 
 
 # INSTALLER=uv (default) installs environment.lock with uv, itself hash-pinned in bootstrap.lock: the same pins
 # and hashes as pip, in about a third of the time. If uv cannot (say, an index folder it cannot read), pip does.
-# --compile-bytecode: pip compiles at install too, and where PYTHONDONTWRITEBYTECODE is set nothing compiles later.
-# (Compiling lazily instead, on first import, took 15-19 s of setup against 56 s, but 312-337 s of tests against
-# 265 s, one fresh clone each: processes started together compile the same modules.)
+# Bytecode: tools/compile_bytecode.py compiles what the tests and notebooks import (about a third of the lock's
+# files) after the install, with bytecode writing allowed even where PYTHONDONTWRITEBYTECODE is set. Compiling
+# every file at install (uv's --compile-bytecode) took most of the setup; compiling lazily, on first import, made
+# the test processes started together compile the same modules (and, with that variable set, in every run).
 # INSTALLER=pip uses pip only.
 INSTALLER ?= uv
 PIP := $(PY) -m pip install --quiet --disable-pip-version-check
@@ -38,7 +39,7 @@ PIP := $(PY) -m pip install --quiet --disable-pip-version-check
 NO_FOLDER_NOTES := 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }
 PIP_LOCK := $(PIP) --require-hashes -r environment.lock $(NO_FOLDER_NOTES)
 UV_LOCK := $(PIP) --require-hashes -r bootstrap.lock $(NO_FOLDER_NOTES) && \
-  $(VENV)/bin/uv pip install --quiet --python $(PY) --require-hashes --index-strategy unsafe-best-match --compile-bytecode \
+  $(VENV)/bin/uv pip install --quiet --python $(PY) --require-hashes --index-strategy unsafe-best-match \
     -r environment.lock
 INSTALL_LOCK := $(if $(filter uv,$(INSTALLER)),\
   { $(UV_LOCK) || { echo "uv could not install environment.lock: pip installs it"; $(PIP_LOCK); }; },$(PIP_LOCK))
@@ -47,10 +48,11 @@ $(STAMP): environment.lock bootstrap.lock pyproject.toml
 	$(call timed,setup: $(VENV) from environment.lock ($(INSTALLER)), \
 	  $(PYTHON3) -m venv $(VENV) && $(INSTALL_LOCK) && \
 	  $(PIP) --no-deps --no-build-isolation -e . && \
+	  env -u PYTHONDONTWRITEBYTECODE $(PY) tools/compile_bytecode.py && \
 	  touch $(STAMP))
 
-lint: $(STAMP) ## ruff (pyproject.toml's rules) over peg_utils/, tests/, the data scripts and conftest.py
-	$(call timed,lint: ruff check, $(VENV)/bin/ruff check peg_utils tests data conftest.py)
+lint: $(STAMP) ## ruff (pyproject.toml's rules) over peg_utils/, tests/, the data scripts, tools/ and conftest.py
+	$(call timed,lint: ruff check, $(VENV)/bin/ruff check peg_utils tests data tools conftest.py)
 
 test: lint $(STAMP) ## lint, then the unit/property tests and nbval on the notebooks at PEG_BUDGET=fast, in one session
 	$(call timed,test: pytest tests and nbval at PEG_BUDGET=fast, \

@@ -1,0 +1,80 @@
+"""Compile to bytecode what the tests and notebooks import, once, at `make setup`.
+
+The lock holds about 15,600 Python files and the tests import about a third of them. Compiling every
+file at install (uv's ``--compile-bytecode``) took most of the setup time; compiling none leaves each test
+process to compile the same modules again, and where PYTHONDONTWRITEBYTECODE is set, again in every
+run. This script imports the test tooling and every ``peg_utils`` module and runs the few things that
+import more on first use (an optimiser step, a figure saved as PNG and PDF, a property test, a
+notebook kernel), so their bytecode is
+written once: the torch side in a second process while this one takes the rest, then the package.
+Run it with bytecode writing allowed (`make setup` unsets PYTHONDONTWRITEBYTECODE).
+"""
+
+import importlib
+import os
+import pkgutil
+import subprocess
+import sys
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+TORCH_SIDE = ("torch", "stable_baselines3", "gymnasium", "pybullet")
+REST = ("pandas", "scipy.stats", "statsmodels.formula.api", "sklearn.cluster", "sklearn.svm", "networkx", "rtamt",
+        "matplotlib.pyplot", "pytest", "xdist", "nbval.plugin", "nbformat", "nbclient", "papermill",
+        "jupyter_client", "ipykernel.kernelapp", "debugpy", "IPython.display", "ipywidgets", "tqdm.auto",
+        "hypothesis", "hypothesis.strategies", "hypothesis.extra.numpy", "distributed", "dask")
+
+
+def torch_side() -> None:
+    for name in TORCH_SIDE:
+        importlib.import_module(name)
+    import torch
+
+    net = torch.nn.Linear(2, 1)
+    optimiser = torch.optim.Adam(net.parameters())  # the first step imports torch._dynamo and sympy
+    net(torch.zeros(1, 2)).sum().backward()
+    optimiser.step()
+
+
+def rest() -> None:
+    for name in REST:
+        importlib.import_module(name)
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure()
+    for fmt in ("png", "pdf"):  # PDF output imports fontTools
+        fig.savefig(os.devnull, format=fmt)
+    from hypothesis import given, strategies
+
+    given(strategies.integers())(lambda x: None)()  # a property test imports hypothesis' engine
+    from jupyter_client.manager import start_new_kernel
+
+    # a notebook's kernel imports ipykernel's and debugpy's modules
+    kernel, client = start_new_kernel(stderr=subprocess.DEVNULL)
+    client.stop_channels()
+    kernel.shutdown_kernel(now=True)
+
+
+def package() -> None:
+    import peg_utils
+
+    for module in pkgutil.walk_packages(peg_utils.__path__, "peg_utils."):
+        if not module.name.endswith("__main__"):  # `python -m peg_utils` would run the CLI
+            importlib.import_module(module.name)
+
+
+def main() -> None:
+    if sys.flags.dont_write_bytecode:
+        raise SystemExit("compile_bytecode.py: bytecode writing is off (PYTHONDONTWRITEBYTECODE): nothing written")
+    if sys.argv[1:] == ["torch"]:
+        return torch_side()
+    other = subprocess.Popen([sys.executable, __file__, "torch"])
+    rest()
+    if other.wait() != 0:
+        raise SystemExit(f"compile_bytecode.py: the torch-side import failed (exit {other.returncode})")
+    package()
+    print(f"compile_bytecode.py: the bytecode of {len(sys.modules)} imported modules is written")
+
+
+if __name__ == "__main__":
+    main()
