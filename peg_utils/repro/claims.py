@@ -63,6 +63,10 @@ CLAIMS = (
     Claim("Sec. 4.2, MiR100", "D4PG succeeds about as often on PeGLearn's reward as on the expert's (90% vs 93%; "
           "TD3 here)", ("mir_offpolicy_difference_peglearn_expert", "mir_offpolicy_success_peglearn",
                         "mir_offpolicy_success_expert")),
+    Claim("Sec. 4.2, MiR100", "At 3e6 steps (the paper's PPO budget; it gives D4PG's in hours), TD3 succeeds about "
+          "as often on PeGLearn's reward as on the expert's (D4PG: 90% vs 93%)",
+          ("mir_td3_paper_budget_difference_peglearn_expert", "mir_td3_paper_budget_success_peglearn",
+           "mir_td3_paper_budget_success_expert")),
     Claim("Sec. 4.2, MiR100", "Agents trained on PeGLearn's reward beat the demonstrations (+29 points PPO, "
           "+40 D4PG)", ("mir_improvement_over_demos_ppo", "mir_improvement_over_demos_offpolicy")),
     Claim("Sec. 4.2, MiR100", "The learned reward increases towards the goal (reward maps; checked against "

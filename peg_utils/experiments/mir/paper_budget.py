@@ -1,12 +1,14 @@
-"""Notebook 03's PPO agents at the paper's budget (3e6 env steps), beside the full budget's.
+"""Notebook 03's agents at the paper's budget (3e6 env steps), beside the full budget's.
 
-The paper trains PPO for 3e6 steps. The full budget (1.6M steps) keeps notebook 03's own runs within a
+The paper trains PPO for 3e6 steps; for D4PG it gives hours, not steps, so its TD3 stand-in gets the same
+3e6 (our assumption). The full budget (1.6M PPO steps, 300k TD3) keeps notebook 03's own runs within a
 sitting; the budget rule (`report.budget_verdicts`) says whether its curves have levelled off by then.
-The paper-budget runs are the same jobs (`agents.run_record`) under the ``paper`` Config, run by one resumable command,
-``python -m peg_utils.experiments.mir.paper_budget`` (one record per run under ``results/03_mir_navigation/runs/``,
-beside the full budget's: a record's name holds its Config). Notebook 03 reads whichever of their records are
-there and trains none of them, so its own run time does not grow. TD3 at 3e6 steps (``--algo TD3``) takes
-several sittings; the notebook does not show it yet (`text` says what it costs at the measured speed).
+The paper-budget runs are the same jobs (`agents.run_record`) under the ``paper`` Config, run by one resumable
+command, ``python -m peg_utils.experiments.mir.paper_budget [--algo TD3]`` (one record per run under
+``results/03_mir_navigation/runs/``, beside the full budget's: a record's name holds its Config; a TD3 run, hours
+long, also checkpoints its training, `peg_utils.rl.checkpoint`). Notebook 03 reads whichever of their records
+are there and trains none of them, so its own run time does not grow. Every planned agent has its rows in
+metrics.json, recorded as missing until its runs are there, so each claim's rule stands before its data.
 """
 
 from __future__ import annotations
@@ -23,16 +25,17 @@ from . import report as mr
 from . import runs as mruns
 from .agents import AgentRun, plan, run_record
 
-#: The agents run at the paper's budget; TD3's, hours a run, are run by ``--algo TD3`` over several sittings
-#: (each run checkpoints its training, `peg_utils.rl.checkpoint`) and are not yet part of the notebook.
-AGENTS = (("PPO", "expert"), ("PPO", "peglearn"))
-TD3_AGENTS = (("TD3", "expert"), ("TD3", "peglearn"))
+#: The agents run at the paper's budget, by algorithm (``--algo``).
+ALGOS = {"PPO": (("PPO", "expert"), ("PPO", "peglearn")), "TD3": (("TD3", "expert"), ("TD3", "peglearn"))}
+AGENTS, TD3_AGENTS = ALGOS["PPO"], ALGOS["TD3"]
+ALL_AGENTS = AGENTS + TD3_AGENTS
+RUN_COMMAND = "python -m peg_utils.experiments.mir.paper_budget"
 
 
-def recorded(cache, cfg: me.Config | None = None) -> list[AgentRun]:
-    """The runs of the paper budget's plan (`AGENTS`) whose records are in ``cache`` (`runs.recorded_runs`);
-    none is trained here."""
-    return mruns.recorded_runs(cache, cfg or budgets.config("paper"), AGENTS)
+def recorded(cache, cfg: me.Config | None = None, agents=ALL_AGENTS) -> list[AgentRun]:
+    """The runs of the paper budget's plan for ``agents`` whose records are in ``cache``
+    (`runs.recorded_runs`); none is trained here."""
+    return mruns.recorded_runs(cache, cfg or budgets.config("paper"), agents)
 
 
 def table(longer: list[AgentRun], summary: pd.DataFrame, cfg: me.Config) -> pd.DataFrame:
@@ -55,32 +58,45 @@ def table(longer: list[AgentRun], summary: pd.DataFrame, cfg: me.Config) -> pd.D
     return pd.DataFrame(rows).set_index("agent")
 
 
-def difference(longer_table: pd.DataFrame) -> dict | None:
-    """PPO PeGLearn minus expert at the paper's budget (`report.difference`: Welch 95% interval over
+def difference(longer_table: pd.DataFrame, algo: str = "PPO") -> dict | None:
+    """``algo``'s PeGLearn minus expert at the paper's budget (`report.difference`: Welch 95% interval over
     seeds), beside the paper's; None unless both agents have at least 2 seeds."""
-    agents = [f"PPO_{kind}" for kind in ("peglearn", "expert")]
+    agents = [f"{algo}_{kind}" for kind in ("peglearn", "expert")]
     if not set(agents) <= set(longer_table.index) or (longer_table.loc[agents, "n_seeds"] < 2).any():
         return None
-    comp = mr.comparisons(longer_table, algos=("PPO",)).loc["PPO"]
+    comp = mr.comparisons(longer_table, algos=(algo,)).loc[algo]
     return {"ours": float(comp.ours_diff), "ci95": [float(comp.ci_lo), float(comp.ci_hi)],
             "paper": float(comp.paper_diff)}
 
 
-def td3_cost_text(td3_steps_per_s: float, cfg: me.Config | None = None) -> str:
-    """What the TD3 agents would cost at the paper's budget, at ``td3_steps_per_s`` per run."""
+def differences(longer_table: pd.DataFrame) -> dict:
+    """`difference` of every algorithm of `ALGOS` (None where it cannot be formed yet)."""
+    return {algo: difference(longer_table, algo) for algo in ALGOS}
+
+
+def progress_text(longer: list[AgentRun], steps_per_s: float, cfg: me.Config | None = None) -> str:
+    """How many of each algorithm's planned paper-budget runs are recorded and, for one not complete,
+    what the rest cost at ``steps_per_s`` per run (this budget's measured speed of that algorithm)."""
     cfg = cfg or budgets.config("paper")
-    hours = cfg.td3_steps / td3_steps_per_s / 3600
-    runs = 2 * cfg.seeds
-    return (f"- **TD3 at {cfg.td3_steps:,} steps** is not run: at {td3_steps_per_s:,.0f} steps/s per run (this "
-            f"budget's runs) that is {hours:.1f} h per run, {hours * runs:.0f} CPU-hours for {cfg.seeds} seeds of "
-            f"both rewards.")
+    lines = []
+    for algo, agents in ALGOS.items():
+        planned, done = len(agents) * cfg.seeds, sum(r.algo == algo for r in longer)
+        if done == planned:
+            continue
+        steps = cfg.ppo_steps if algo == "PPO" else cfg.td3_steps
+        hours = steps / steps_per_s / 3600 if algo == "TD3" else None
+        cost = (f" At {steps_per_s:,.0f} steps/s per run (this budget's TD3 runs) a run takes {hours:.1f} h, "
+                f"{hours * (planned - done):.0f} CPU-hours for the rest." if hours else "")
+        option = " --algo TD3" if algo == "TD3" else ""
+        lines.append(f"- **{algo} at {steps:,} steps**: {done} of {planned} planned runs recorded; "
+                     f"`{RUN_COMMAND}{option}` runs the rest, resuming where it stopped.{cost}")
+    return "\n".join(lines)
 
 
-def text(longer_table: pd.DataFrame, diff: dict | None, planned_seeds: int) -> str:
-    """The generated reading of `table` and `difference`, every number from them."""
+def text(longer_table: pd.DataFrame, diffs: dict, planned_seeds: int) -> str:
+    """The generated reading of `table` and `differences`, every number from them."""
     if longer_table.empty:
-        return ("No paper-budget runs are recorded yet (`python -m peg_utils.experiments.mir.paper_budget` "
-                "runs them).")
+        return f"No paper-budget runs are recorded yet (`{RUN_COMMAND}` runs them)."
     lines = []
     for agent, row in longer_table.iterrows():
         state = "has plateaued" if row.plateaued else "is still rising"
@@ -95,32 +111,54 @@ def text(longer_table: pd.DataFrame, diff: dict | None, planned_seeds: int) -> s
                      f"{planned_seeds} planned seeds (per seed {row.per_seed}; {row.success_budget:.2f} at "
                      f"{row.steps_budget:,} steps). The last 30% of training changed its mean curve by "
                      f"{row.rise_last_30pct:+.2f}, so it {state} (rule: change < {mr.PLATEAU_TOL}). {reading}")
-    if diff is not None:
-        lo, hi = diff["ci95"]
-        said = verdict(diff["paper"], diff["ours"], ci95=[lo, hi], unit="fraction")
-        lines.append(f"- **PPO, PeGLearn minus expert at the paper's budget**: {diff['ours']:+.2f} [{lo:+.2f}, "
-                     f"{hi:+.2f}] (Welch 95% interval over seeds) against the paper's {diff['paper']:+.2f}, which is "
-                     f"{mr.READING[said]}.")
+    for algo, diff in diffs.items():
+        if diff is not None:
+            lo, hi = diff["ci95"]
+            said = verdict(diff["paper"], diff["ours"], ci95=[lo, hi], unit="fraction")
+            lines.append(f"- **{algo}, PeGLearn minus expert at the paper's budget**: {diff['ours']:+.2f} [{lo:+.2f}, "
+                         f"{hi:+.2f}] (Welch 95% interval over seeds) against the paper's {diff['paper']:+.2f}, "
+                         f"which is {mr.READING[said]}.")
     return "\n".join(lines)
 
 
-def rows(longer_table: pd.DataFrame, diff: dict | None, cfg: me.Config) -> list[dict]:
-    """The paper-budget rows of metrics.json, beside the paper's numbers (none when nothing is recorded)."""
+def _label(agent: str, cfg: me.Config) -> str:
+    """A paper-budget agent's name, its steps and whose budget they are (TD3's: the paper's PPO budget)."""
+    algo = agent.split("_")[0]
+    steps = cfg.ppo_steps if algo == "PPO" else cfg.td3_steps
+    return f"{mr.LABELS[agent]} ({steps:,} steps, the paper's {'PPO ' if algo == 'TD3' else ''}budget)"
+
+
+def rows(longer_table: pd.DataFrame, diffs: dict, cfg: me.Config, agents=ALL_AGENTS) -> list[dict]:
+    """The paper-budget rows of metrics.json beside the paper's numbers: one success row per planned agent of
+    ``agents`` and one difference row per algorithm, each recorded as missing (null) until its runs are there."""
     out = []
-    for agent, row in longer_table.iterrows():
-        out.append({"key": f"mir_ppo_paper_budget_success_{agent.split('_')[1]}",
-                    "label": f"{mr.LABELS[agent]} ({row.steps:,} steps, the paper's budget): success, mean over "
-                             f"{row.n_seeds} seeds (95% t-interval over seeds)",
-                    "paper": mr.PAPER[agent], "reproduced": row.success, "unit": "fraction", "n": cfg.episodes,
+    for algo, kind in agents:
+        agent = f"{algo}_{kind}"
+        key = f"mir_{algo.lower()}_paper_budget_success_{kind}"
+        if agent not in longer_table.index:
+            out.append({"key": key, "label": f"{_label(agent, cfg)}: success (no run recorded yet)",
+                        "paper": mr.PAPER[agent], "reproduced": None, "unit": "fraction",
+                        "note": f"no run recorded yet ({RUN_COMMAND}{' --algo TD3' if algo == 'TD3' else ''})"})
+            continue
+        row = longer_table.loc[agent]
+        label = f"{_label(agent, cfg)}: success, mean over {int(row.n_seeds)} seeds (95% t-interval over seeds)"
+        out.append({"key": key, "label": label, "paper": mr.PAPER[agent], "reproduced": row.success,
+                    "unit": "fraction", "n": cfg.episodes,
                     **({"ci95": [row.ci_lo, row.ci_hi], "half_width": row.half_width, "ci_over": "seeds"}
                        if row.n_seeds >= 2 else {"note": "one seed: no interval over seeds"}),
-                    "n_seeds": row.n_seeds, "n_test_layouts": cfg.episodes, "per_seed": row.per_seed,
-                    "plateaued": row.plateaued})
-    if diff is not None:
-        out.append({"key": "mir_ppo_paper_budget_difference_peglearn_expert",
-                    "label": "PPO at the paper's budget: PeGLearn minus expert success (Welch 95% interval over seeds)",
-                    "paper": diff["paper"], "reproduced": diff["ours"], "unit": "fraction", "ci95": diff["ci95"],
-                    "n_seeds": int(longer_table["n_seeds"].min()), "ci_over": "seeds"})
+                    "n_seeds": int(row.n_seeds), "n_test_layouts": cfg.episodes, "per_seed": row.per_seed,
+                    "plateaued": bool(row.plateaued)})
+    for algo in dict.fromkeys(a for a, _ in agents):
+        diff, key = diffs.get(algo), f"mir_{algo.lower()}_paper_budget_difference_peglearn_expert"
+        label = f"{algo} at the paper's budget: PeGLearn minus expert success (Welch 95% interval over seeds)"
+        paper = mr.PAPER[f"{algo}_peglearn"] - mr.PAPER[f"{algo}_expert"]
+        if diff is None:
+            out.append({"key": key, "label": label, "paper": round(paper, 3), "reproduced": None, "unit": "fraction",
+                        "note": "needs at least 2 recorded seeds of both rewards"})
+            continue
+        out.append({"key": key, "label": label, "paper": diff["paper"], "reproduced": diff["ours"], "unit": "fraction",
+                    "ci95": diff["ci95"], "ci_over": "seeds",
+                    "n_seeds": int(longer_table.loc[[f"{algo}_expert", f"{algo}_peglearn"], "n_seeds"].min())})
     return out
 
 
@@ -138,7 +176,7 @@ def main(argv=None) -> None:
     from peg_utils.rl.runs import run_parallel
 
     cfg = budgets.config("paper")
-    agents = AGENTS if args.algo == "PPO" else TD3_AGENTS
+    agents = ALGOS[args.algo]
     jobs = sorted(plan(cfg, agents), key=lambda j: (j[2], j[1]))  # expert and PeGLearn interleaved by seed
     run_parallel(run_record, jobs, desc=f"{args.algo} at 3e6 steps", n_jobs=args.n_jobs,
                  cache=repro.runs_cache("03_mir_navigation"), note={"commit": repro.stamp_commit()})

@@ -1,5 +1,6 @@
-"""The PPO runs at the paper's 3e6-step budget: read from their records only, the budget rule on their curves,
-their rows beside the paper's numbers, and left out of the "earlier runs" they are not."""
+"""The PPO and TD3 runs at the paper's 3e6-step budget: read from their records only, the budget rule on their
+curves, their rows beside the paper's numbers (missing until recorded), and left out of the "earlier runs" they
+are not."""
 
 import json
 
@@ -39,48 +40,70 @@ def folder(tmp_path):
         if seed < 3:
             keys.add(_write(tmp_path, f"{kind}{seed}", item, 0.8 if kind == "expert" else 0.7 + 0.05 * seed,
                             flat if kind == "expert" else rising))
-    td3_item = plan(PAPER_CFG)[0]                           # a TD3 paper-budget record: not one of pb.AGENTS
+    td3_item = plan(PAPER_CFG)[0]                           # a TD3 paper-budget record (seed 0, expert)
     _write(tmp_path, "td3", td3_item, 0.5, flat)
     return tmp_path, keys
 
 
-def test_only_the_ppo_records_of_the_paper_plan_are_read(folder):
+def test_only_the_records_of_the_paper_plan_are_read_and_by_algorithm(folder):
     path, _ = folder
-    runs = pb.recorded(path)
-    assert [(r.agent, r.seed) for r in runs] == [("PPO_expert", s) for s in range(3)] + \
-        [("PPO_peglearn", s) for s in range(3)]
+    ppo = [("PPO_expert", s) for s in range(3)] + [("PPO_peglearn", s) for s in range(3)]
+    assert [(r.agent, r.seed) for r in pb.recorded(path, agents=pb.AGENTS)] == ppo
+    assert [(r.agent, r.seed) for r in pb.recorded(path, agents=pb.TD3_AGENTS)] == [("TD3_expert", 0)]
+    assert sorted((r.agent, r.seed) for r in pb.recorded(path)) == sorted(ppo + [("TD3_expert", 0)])
     assert pb.recorded(path, budgets.config("full")) == []          # another budget's plan names other records
 
 
 def test_the_table_applies_the_budget_rule_to_the_paper_budgets_curves(folder):
     path, _ = folder
     summary = pd.DataFrame({"success": [0.84, 0.84]}, index=["PPO_expert", "PPO_peglearn"])
-    table = pb.table(pb.recorded(path), summary, budgets.config("full"))
+    table = pb.table(pb.recorded(path, agents=pb.AGENTS), summary, budgets.config("full"))
     assert table.loc["PPO_expert", "plateaued"] and not table.loc["PPO_peglearn", "plateaued"]
     assert table.loc["PPO_peglearn", "rise_last_30pct"] == pytest.approx(0.4)
     assert table.loc["PPO_expert", "success"] == pytest.approx(0.8) and table.loc["PPO_expert", "n_seeds"] == 3
     assert table.loc["PPO_expert", "steps_budget"] == 1_600_000 and table.loc["PPO_expert", "steps"] == 3_000_000
-    diff = pb.difference(table)
-    assert diff["ours"] == pytest.approx(-0.05) and diff["paper"] == pytest.approx(-0.02)
+    diffs = pb.differences(table)
+    diff = diffs["PPO"]
+    assert diff["ours"] == pytest.approx(-0.05) and diff["paper"] == pytest.approx(-0.02) and diffs["TD3"] is None
     assert diff["ci95"][0] < diff["ours"] < diff["ci95"][1]
-    text = pb.text(table, diff, planned_seeds=5).splitlines()
+    text = pb.text(table, diffs, planned_seeds=5).splitlines()
     assert "3,000,000 steps" in text[0] and "3 of 5 planned seeds" in text[0] and "has plateaued" in text[0]
     assert "is still rising" in text[1] and text[2].startswith("- **PPO, PeGLearn minus expert at the paper's budget")
-    rows = pb.rows(table, diff, PAPER_CFG)
+    rows = pb.rows(table, diffs, PAPER_CFG, agents=pb.AGENTS)
     assert [r["key"] for r in rows] == ["mir_ppo_paper_budget_success_expert", "mir_ppo_paper_budget_success_peglearn",
                                         "mir_ppo_paper_budget_difference_peglearn_expert"]
     assert rows[0]["paper"] == pytest.approx(0.81) and rows[1]["paper"] == pytest.approx(0.79)
+    assert rows[0]["n_seeds"] == 3 and "mean over 3 seeds" in rows[0]["label"] and rows[2]["reproduced"] == diff["ours"]
+
+
+def test_an_agent_without_records_has_its_rows_recorded_as_missing_beside_the_papers_number(folder):
+    from peg_utils.repro.summary import MISSING, verdict
+
+    path, _ = folder
+    summary = pd.DataFrame({"success": [0.84] * 3}, index=["PPO_expert", "PPO_peglearn", "TD3_expert"])
+    table = pb.table(pb.recorded(path), summary, budgets.config("full"))   # TD3: one expert seed, no PeGLearn run
+    rows = {r["key"]: r for r in pb.rows(table, pb.differences(table), PAPER_CFG)}
+    assert len(rows) == 6 and rows["mir_ppo_paper_budget_difference_peglearn_expert"]["reproduced"] is not None
+    missing = rows["mir_td3_paper_budget_success_peglearn"]
+    assert missing["reproduced"] is None and missing["paper"] == pytest.approx(0.90) and "--algo TD3" in missing["note"]
+    td3_diff = rows["mir_td3_paper_budget_difference_peglearn_expert"]
+    assert td3_diff["reproduced"] is None and td3_diff["paper"] == pytest.approx(-0.03)
+    assert verdict(missing["paper"], missing["reproduced"], unit="fraction") == MISSING
+    one_seed = rows["mir_td3_paper_budget_success_expert"]                 # recorded, one seed: no interval
+    assert one_seed["reproduced"] == pytest.approx(0.5) and "ci95" not in one_seed
+    assert "the paper's PPO budget" in one_seed["label"] and "3,000,000 steps" in one_seed["label"]
 
 
 def test_one_arm_or_one_seed_gives_no_difference_and_no_records_say_so(folder):
     path, _ = folder
     summary = pd.DataFrame({"success": [0.84, 0.84]}, index=["PPO_expert", "PPO_peglearn"])
-    experts = [r for r in pb.recorded(path) if r.reward_kind == "expert"]
+    ppo = pb.recorded(path, agents=pb.AGENTS)
+    experts = [r for r in ppo if r.reward_kind == "expert"]
     assert pb.difference(pb.table(experts, summary, budgets.config("full"))) is None
-    assert pb.difference(pb.table(pb.recorded(path)[:1] + pb.recorded(path)[3:4], summary,
-                                  budgets.config("full"))) is None
+    assert pb.difference(pb.table(ppo[:1] + ppo[3:4], summary, budgets.config("full"))) is None
     empty = pb.table([], summary, budgets.config("full"))
-    assert empty.empty and pb.rows(empty, None, PAPER_CFG) == [] and "No paper-budget runs" in pb.text(empty, None, 5)
+    assert empty.empty and "No paper-budget runs" in pb.text(empty, pb.differences(empty), 5)
+    assert all(r["reproduced"] is None for r in pb.rows(empty, pb.differences(empty), PAPER_CFG))
 
 
 def test_earlier_runs_leave_out_the_records_shown_at_the_paper_budget(folder):
@@ -91,21 +114,26 @@ def test_earlier_runs_leave_out_the_records_shown_at_the_paper_budget(folder):
     assert left.agent.tolist() == ["TD3_expert"]
 
 
-def test_the_td3_cost_is_computed_from_the_measured_speed():
-    text = pb.td3_cost_text(250.0, PAPER_CFG)
+def test_the_progress_counts_each_algorithms_recorded_runs_and_costs_the_rest_from_the_measured_speed(folder):
+    path, _ = folder
+    text = pb.progress_text(pb.recorded(path), 250.0, PAPER_CFG).splitlines()
+    planned = 2 * PAPER_CFG.seeds
+    assert text[0].startswith("- **PPO at 3,000,000 steps**") and f"6 of {planned} planned runs recorded" in text[0]
     hours = PAPER_CFG.td3_steps / 250 / 3600
-    assert f"{hours:.1f} h per run" in text and f"{hours * 2 * PAPER_CFG.seeds:.0f} CPU-hours" in text
-    assert "250 steps/s" in text and "3,000,000 steps" in text
+    assert f"1 of {planned} planned runs recorded" in text[1] and "--algo TD3" in text[1]
+    assert f"{hours:.1f} h" in text[1] and f"{hours * (planned - 1):.0f} CPU-hours for the rest" in text[1]
+    assert "250 steps/s" in text[1]
 
 
 def test_one_seed_gives_no_interval_and_no_verdict(folder):
     path, _ = folder
     summary = pd.DataFrame({"success": [0.84, 0.84]}, index=["PPO_expert", "PPO_peglearn"])
-    first = [r for r in pb.recorded(path) if r.seed == 0]
+    first = [r for r in pb.recorded(path, agents=pb.AGENTS) if r.seed == 0]
     table = pb.table(first, summary, budgets.config("full"))
     assert table.ci_lo.isna().all() and table.half_width.isna().all()
-    assert "no interval, so no verdict yet" in pb.text(table, None, 5) and "differs" not in pb.text(table, None, 5)
-    rows = pb.rows(table, pb.difference(table), PAPER_CFG)
-    assert len(rows) == 2 and all("ci95" not in r and r["note"].startswith("one seed") for r in rows)
+    text = pb.text(table, pb.differences(table), 5)
+    assert "no interval, so no verdict yet" in text and "differs" not in text
+    rows = pb.rows(table, pb.differences(table), PAPER_CFG, agents=pb.AGENTS)[:2]
+    assert all("ci95" not in r and r["note"].startswith("one seed") for r in rows)
     from peg_utils.repro.summary import verdict
     assert {verdict(r["paper"], r["reproduced"], ci95=r.get("ci95"), unit=r["unit"]) for r in rows} == {"no interval"}
