@@ -121,11 +121,9 @@ def text(longer_table: pd.DataFrame, diffs: dict, planned_seeds: int) -> str:
     return "\n".join(lines)
 
 
-def _label(agent: str, cfg: me.Config) -> str:
+def _label(agent: str, steps: int) -> str:
     """A paper-budget agent's name, its steps and whose budget they are (TD3's: the paper's PPO budget)."""
-    algo = agent.split("_")[0]
-    steps = cfg.ppo_steps if algo == "PPO" else cfg.td3_steps
-    return f"{mr.LABELS[agent]} ({steps:,} steps, the paper's {'PPO ' if algo == 'TD3' else ''}budget)"
+    return f"{mr.LABELS[agent]} ({steps:,} steps, the paper's {'PPO ' if agent.startswith('TD3') else ''}budget)"
 
 
 def rows(longer_table: pd.DataFrame, diffs: dict, cfg: me.Config, agents=ALL_AGENTS) -> list[dict]:
@@ -136,12 +134,14 @@ def rows(longer_table: pd.DataFrame, diffs: dict, cfg: me.Config, agents=ALL_AGE
         agent = f"{algo}_{kind}"
         key = f"mir_{algo.lower()}_paper_budget_success_{kind}"
         if agent not in longer_table.index:
-            out.append({"key": key, "label": f"{_label(agent, cfg)}: success (no run recorded yet)",
+            planned = cfg.ppo_steps if algo == "PPO" else cfg.td3_steps
+            out.append({"key": key, "label": f"{_label(agent, planned)}: success (no run recorded yet)",
                         "paper": mr.PAPER[agent], "reproduced": None, "unit": "fraction",
                         "note": f"no run recorded yet ({RUN_COMMAND}{' --algo TD3' if algo == 'TD3' else ''})"})
             continue
         row = longer_table.loc[agent]
-        label = f"{_label(agent, cfg)}: success, mean over {int(row.n_seeds)} seeds (95% t-interval over seeds)"
+        label = (f"{_label(agent, int(row.steps))}: success, mean over {int(row.n_seeds)} seeds "
+                 "(95% t-interval over seeds)")
         out.append({"key": key, "label": label, "paper": mr.PAPER[agent], "reproduced": row.success,
                     "unit": "fraction", "n": cfg.episodes,
                     **({"ci95": [row.ci_lo, row.ci_hi], "half_width": row.half_width, "ci_over": "seeds"}
