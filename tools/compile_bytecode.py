@@ -18,11 +18,13 @@ import sys
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-TORCH_SIDE = ("torch", "stable_baselines3", "gymnasium", "pybullet")
-REST = ("pandas", "scipy.stats", "statsmodels.formula.api", "sklearn.cluster", "sklearn.svm", "networkx", "rtamt",
-        "matplotlib.pyplot", "pytest", "xdist", "nbval.plugin", "nbformat", "nbclient", "papermill",
-        "jupyter_client", "ipykernel.kernelapp", "debugpy", "IPython.display", "ipywidgets", "tqdm.auto",
-        "hypothesis", "hypothesis.strategies", "hypothesis.extra.numpy", "distributed", "dask")
+#: The two halves share little: networkx and rtamt join torch's half because neither imports pandas or scipy
+#: (what one half compiles, the other would compile again if it imported it at the same time).
+TORCH_SIDE = ("torch", "stable_baselines3", "gymnasium", "pybullet", "networkx", "rtamt")
+REST = ("pandas", "scipy.stats", "statsmodels.formula.api", "sklearn.cluster", "sklearn.svm", "matplotlib.pyplot",
+        "pytest", "xdist", "nbval.plugin", "nbformat", "nbclient", "papermill", "jupyter_client",
+        "ipykernel.kernelapp", "debugpy", "IPython.display", "ipywidgets", "tqdm.auto", "hypothesis",
+        "hypothesis.strategies", "hypothesis.extra.numpy", "distributed", "dask")
 
 
 def torch_side() -> None:
