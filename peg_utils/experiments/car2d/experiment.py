@@ -109,7 +109,7 @@ class Config:
             raise ValueError("Config.ppo needs 'gamma': PPO and the learned-reward env's terminal rule share it")
 
 
-CONFIGS = {"fast": Config(max_epochs=5, timesteps=2_048, episodes=5, seeds=2, curve_points=3, curve_episodes=2),
+CONFIGS = {"fast": Config(max_epochs=5, timesteps=2_048, episodes=3, seeds=2, curve_points=2, curve_episodes=1),
            "full": Config(max_epochs=200, timesteps=600_000, episodes=100, seeds=5)}
 
 
