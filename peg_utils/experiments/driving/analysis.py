@@ -58,7 +58,7 @@ class Config:
 
 
 #: ``full``: 5,000 null studies put a 95% Wilson interval of about +-0.7 points around a 5% rate.
-CONFIGS = {"fast": Config(n_studies=60, n_null_studies=60), "full": Config(n_studies=500, n_null_studies=5_000)}
+CONFIGS = {"fast": Config(n_studies=30, n_null_studies=30), "full": Config(n_studies=500, n_null_studies=5_000)}
 
 
 def config(budget: str | None = None) -> Config:
