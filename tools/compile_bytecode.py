@@ -3,16 +3,19 @@
 The lock holds about 15,600 Python files and the tests import about a third of them. Compiling every
 file at install (uv's ``--compile-bytecode``) took most of the setup time; compiling none leaves each test
 process to compile the same modules again, and where PYTHONDONTWRITEBYTECODE is set, again in every
-run. This script imports the test tooling and every ``peg_utils`` module and runs the few things that
-import more on first use (an optimiser step, a figure saved as PNG and PDF, a property test, a
-notebook kernel), so their bytecode is
-written once: the torch side in a second process while this one takes the rest, then the package.
-Run it with bytecode writing allowed (`make setup` unsets PYTHONDONTWRITEBYTECODE).
+run. So this script imports every ``peg_utils`` module and the libraries they and the tests use, runs
+the few things that import more on first use (an optimiser step, a figure saved as PNG and PDF, a
+property test, a notebook kernel), and compiles the test tooling's packages whole. The torch half runs
+in a second process beside the rest. Run it with bytecode writing allowed (`make setup` unsets
+PYTHONDONTWRITEBYTECODE).
 """
 
+import compileall
 import importlib
+import importlib.util
 import os
 import pkgutil
+import re
 import subprocess
 import sys
 
@@ -25,6 +28,10 @@ REST = ("pandas", "scipy.stats", "statsmodels.formula.api", "sklearn.cluster", "
         "pytest", "xdist", "nbval.plugin", "nbformat", "nbclient", "papermill", "jupyter_client",
         "ipykernel.kernelapp", "debugpy", "IPython.display", "ipywidgets", "tqdm.auto", "hypothesis",
         "hypothesis.strategies", "hypothesis.extra.numpy", "distributed", "dask")
+#: The test tooling's packages, compiled whole (about 900 files outside their tests): their modules load as
+#: plugins, magics, tracebacks and dashboards in many short-lived processes, more than imports can list.
+TOOLING = ("_pytest", "pluggy", "xdist", "execnet", "nbval", "ipykernel", "jupyter_client", "zmq", "IPython",
+           "stack_data", "executing", "pure_eval", "asttokens", "prometheus_client", "distributed", "dask", "joblib")
 
 
 def torch_side() -> None:
@@ -57,6 +64,12 @@ def rest() -> None:
     kernel.shutdown_kernel(now=True)
 
 
+def tooling() -> None:
+    for name in TOOLING:
+        folder = importlib.util.find_spec(name).submodule_search_locations[0]
+        compileall.compile_dir(folder, quiet=1, workers=0, rx=re.compile(r"[/\\]tests?[/\\]"))
+
+
 def package() -> None:
     import peg_utils
 
@@ -75,6 +88,7 @@ def main() -> None:
     if other.wait() != 0:
         raise SystemExit(f"compile_bytecode.py: the torch-side import failed (exit {other.returncode})")
     package()
+    tooling()
     print(f"compile_bytecode.py: the bytecode of {len(sys.modules)} imported modules is written")
 
 
