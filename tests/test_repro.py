@@ -502,6 +502,7 @@ def test_a_claim_with_a_missing_value_says_so(results):
     repro.write_metrics("01_x", [{"key": key, "label": "A", "paper": 0.8, "reproduced": None, "unit": "fraction"}])
     table = claims_table(repro.summary_rows(results))
     assert table[0]["verdict"] == f"not run ({', '.join(CLAIMS[0].keys)} missing)"
+    assert table[0]["evidence"] == f"`{key}` = missing (no value recorded)"  # said once, not again as its verdict
 
 
 @pytest.mark.parametrize("tamper, message", [

@@ -121,13 +121,17 @@ def _far_from_binding(claim: Claim, rows: dict[str, dict]) -> str:
             if loose else "")
 
 
+def _verdict_note(row: dict) -> str:
+    """`` (verdict)`` after a row's value in a claim's evidence; nothing for a missing value, which says so itself."""
+    return "" if row["verdict"] == MISSING else f" ({row['verdict'] or row['kind']})"
+
+
 def claims_table(summary: list[dict]) -> list[dict]:
     """Every claim with its evidence text and verdict, from the summary's rows (`summary_rows`)."""
     rows = {r["key"]: r for r in summary}
     out = []
     for claim in CLAIMS:
-        evidence = "; ".join(f"`{k}` = {value_text(rows[k])} ({rows[k]['verdict'] or rows[k]['kind']})"
-                             for k in claim.keys if k in rows)
+        evidence = "; ".join(f"`{k}` = {value_text(rows[k])}" + _verdict_note(rows[k]) for k in claim.keys if k in rows)
         note = claim.untestable or _far_from_binding(claim, rows)
         out.append({"section": claim.section, "statement": claim.statement, "evidence": evidence,
                     "verdict": claim_verdict(claim, rows), "note": note})
