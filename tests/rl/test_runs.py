@@ -253,9 +253,6 @@ def test_the_code_fingerprint_ignores_comments_docstrings_and_layout_but_not_cod
 
 def leaves_a_checkpoint(k):
     """Write a file where `$PEG_CHECKPOINT` says (as a training run checkpoints) and return that path."""
-    import os
-    from pathlib import Path
-
     path = Path(os.environ["PEG_CHECKPOINT"])
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(str(k))

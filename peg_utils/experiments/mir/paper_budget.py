@@ -32,6 +32,15 @@ ALL_AGENTS = AGENTS + TD3_AGENTS
 RUN_COMMAND = "python -m peg_utils.experiments.mir.paper_budget"
 
 
+def _planned_steps(cfg: me.Config, algo: str) -> int:
+    return cfg.ppo_steps if algo == "PPO" else cfg.td3_steps
+
+
+def _command(algo: str) -> str:
+    """The command that runs ``algo``'s paper-budget agents."""
+    return RUN_COMMAND + (" --algo TD3" if algo == "TD3" else "")
+
+
 def recorded(cache, cfg: me.Config | None = None, agents=ALL_AGENTS) -> list[AgentRun]:
     """The runs of the paper budget's plan for ``agents`` whose records are in ``cache``
     (`runs.recorded_runs`); none is trained here."""
@@ -54,7 +63,7 @@ def table(longer: list[AgentRun], summary: pd.DataFrame, cfg: me.Config) -> pd.D
                      "half_width": round(float(s.half_width), 3) if spread else None,
                      "per_seed": s.per_seed, "rise_last_30pct": rule.loc[agent, "rise_last_30pct"],
                      "plateaued": bool(rule.loc[agent, "plateaued"]), "success_budget": round(float(now.success), 3),
-                     "steps_budget": cfg.ppo_steps if agent.startswith("PPO") else cfg.td3_steps})
+                     "steps_budget": _planned_steps(cfg, agent.split("_")[0])})
     return pd.DataFrame(rows).set_index("agent")
 
 
@@ -83,13 +92,12 @@ def progress_text(longer: list[AgentRun], steps_per_s: float, cfg: me.Config | N
         planned, done = len(agents) * cfg.seeds, sum(r.algo == algo for r in longer)
         if done == planned:
             continue
-        steps = cfg.ppo_steps if algo == "PPO" else cfg.td3_steps
+        steps = _planned_steps(cfg, algo)
         hours = steps / steps_per_s / 3600 if algo == "TD3" else None
         cost = (f" At {steps_per_s:,.0f} steps/s per run (this budget's TD3 runs) a run takes {hours:.1f} h, "
                 f"{hours * (planned - done):.0f} CPU-hours for the rest." if hours else "")
-        option = " --algo TD3" if algo == "TD3" else ""
         lines.append(f"- **{algo} at {steps:,} steps**: {done} of {planned} planned runs recorded; "
-                     f"`{RUN_COMMAND}{option}` runs the rest, resuming where it stopped.{cost}")
+                     f"`{_command(algo)}` runs the rest, resuming where it stopped.{cost}")
     return "\n".join(lines)
 
 
@@ -134,10 +142,9 @@ def rows(longer_table: pd.DataFrame, diffs: dict, cfg: me.Config, agents=ALL_AGE
         agent = f"{algo}_{kind}"
         key = f"mir_{algo.lower()}_paper_budget_success_{kind}"
         if agent not in longer_table.index:
-            planned = cfg.ppo_steps if algo == "PPO" else cfg.td3_steps
-            out.append({"key": key, "label": f"{_label(agent, planned)}: success (no run recorded yet)",
-                        "paper": mr.PAPER[agent], "reproduced": None, "unit": "fraction",
-                        "note": f"no run recorded yet ({RUN_COMMAND}{' --algo TD3' if algo == 'TD3' else ''})"})
+            out.append({"key": key, "label": f"{_label(agent, _planned_steps(cfg, algo))}: success (no run recorded "
+                        "yet)", "paper": mr.PAPER[agent], "reproduced": None, "unit": "fraction",
+                        "note": f"no run recorded yet ({_command(algo)})"})
             continue
         row = longer_table.loc[agent]
         label = (f"{_label(agent, int(row.steps))}: success, mean over {int(row.n_seeds)} seeds "
@@ -151,12 +158,12 @@ def rows(longer_table: pd.DataFrame, diffs: dict, cfg: me.Config, agents=ALL_AGE
     for algo in dict.fromkeys(a for a, _ in agents):
         diff, key = diffs.get(algo), f"mir_{algo.lower()}_paper_budget_difference_peglearn_expert"
         label = f"{algo} at the paper's budget: PeGLearn minus expert success (Welch 95% interval over seeds)"
-        paper = mr.PAPER[f"{algo}_peglearn"] - mr.PAPER[f"{algo}_expert"]
+        paper = round(mr.PAPER[f"{algo}_peglearn"] - mr.PAPER[f"{algo}_expert"], 3)  # as `difference` has it
         if diff is None:
-            out.append({"key": key, "label": label, "paper": round(paper, 3), "reproduced": None, "unit": "fraction",
+            out.append({"key": key, "label": label, "paper": paper, "reproduced": None, "unit": "fraction",
                         "note": "needs at least 2 recorded seeds of both rewards"})
             continue
-        out.append({"key": key, "label": label, "paper": diff["paper"], "reproduced": diff["ours"], "unit": "fraction",
+        out.append({"key": key, "label": label, "paper": paper, "reproduced": diff["ours"], "unit": "fraction",
                     "ci95": diff["ci95"], "ci_over": "seeds",
                     "n_seeds": int(longer_table.loc[[f"{algo}_expert", f"{algo}_peglearn"], "n_seeds"].min())})
     return out
@@ -165,7 +172,7 @@ def rows(longer_table: pd.DataFrame, diffs: dict, cfg: me.Config, agents=ALL_AGE
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n-jobs", type=int, default=None, help="parallel runs (default: one per core)")
-    parser.add_argument("--algo", choices=("PPO", "TD3"), default="PPO",
+    parser.add_argument("--algo", choices=tuple(ALGOS), default="PPO",
                         help="the agents to run (default PPO; TD3's runs resume from their checkpoints)")
     args = parser.parse_args(argv)
     import os
