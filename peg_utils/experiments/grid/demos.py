@@ -205,10 +205,11 @@ def load(size: int, p: float, root: Path | None = None, layout: int = 0) -> Grid
     with np.load(file) as f:
         env = GridWorldEnv(int(f["size"]), float(f["p"]), seed=int(f["layout_seed"]),
                            obstacles=f["obstacles"], horizon=int(f["horizon"]))
-        cuts = f["offsets"]
-        states = [f["states"][a:b].astype(int) for a, b in zip(cuts[:-1], cuts[1:])]
+        # Each `f[name]` decompresses the whole array again: read each once, then cut it.
+        cuts, all_states, all_actions = f["offsets"], f["states"].astype(int), f["actions"].astype(int)
+        states = [all_states[a:b].copy() for a, b in zip(cuts[:-1], cuts[1:])]
         acuts = cuts - np.arange(len(cuts))
-        actions = [f["actions"][a:b].astype(int) for a, b in zip(acuts[:-1], acuts[1:])]
+        actions = [all_actions[a:b].copy() for a, b in zip(acuts[:-1], acuts[1:])]
         Z = pd.DataFrame(f["Z"], columns=[str(c) for c in f["spec_names"]])
         who = [str(w) for w in f["demonstrator"]]
     if not (len(states) == len(actions) == len(who) == len(Z)):
