@@ -95,15 +95,15 @@ def bootstrap_edges(Z, eps: float = 0.0, n_resamples: int = 1000, seed=0, cluste
         _, inverse = np.unique(labels, return_inverse=True)
         k = int(inverse.max()) + 1
     rng = np.random.default_rng(seed)
-    block = int(max(1, min(n_resamples, WORK_BYTES // (8 * (3 * n * n + 2 * m)))))  # per resample: mean graphs, counts
+    per_resample = 8 * (3 * n * n + 4 * m)  # bytes: mean graphs; draws, their counts and the counts per row
+    block = int(max(1, min(n_resamples, WORK_BYTES // per_resample)))
     starts = range(0, int(n_resamples), block)
     present = np.empty((int(n_resamples), n, n), dtype=bool)
     show = len(starts) > 1 if progress is None else progress
     for start in bar(starts, desc="bootstrap", unit="blocks", disable=not show):
         size = min(block, int(n_resamples) - start)
-        counts = np.empty((size, m))
-        for b in range(size):
-            counts[b] = np.bincount(rng.integers(0, k, size=k), minlength=k)[inverse]
+        draws = rng.integers(0, k, size=(size, k)) + k * np.arange(size)[:, None]  # row b: resample b's draws
+        counts = np.bincount(draws.ravel(), minlength=size * k).reshape(size, k)[:, inverse].astype(float)
         mean = _weighted_mean_graphs(arr, graph.eps, counts)
         present[start:start + size] = reduce_graph(mean, graph.eps) > 0
     given = int(seed) if isinstance(seed, int | np.integer) else None
