@@ -48,8 +48,6 @@ from itertools import product
 
 import numpy as np
 from scipy.optimize import minimize, root
-from sklearn.cluster import KMeans
-from sklearn.svm import SVC
 
 from .peglearn import rank_levels
 from .rl.tabular import sampling_tables
@@ -268,6 +266,7 @@ def hamming(a, b) -> np.ndarray:
 
 def kmeans_inertia(Z, k_max: int | None = None, seed: int = 0) -> np.ndarray:
     """K-means inertia for k = 1..k_max (default: m - 1, at most 6), n_init = 10."""
+    from sklearn.cluster import KMeans  # imported here: scikit-learn takes seconds to import, and only Km+SVM uses it
     Z = np.asarray(Z, dtype=float)
     k_max = min(Z.shape[0] - 1, 6) if k_max is None else int(k_max)
     if not 1 <= k_max < Z.shape[0]:
@@ -303,6 +302,9 @@ def kmeans_svm_levels(Z, k: int | None = None, C: float = 1.0, seed: int = 0) ->
     info : dict
         ``k``, ``inertia`` (k = 1.., or None when k was given), ``labels``, ``coef`` (n,).
     """
+    from sklearn.cluster import KMeans
+    from sklearn.svm import SVC
+
     Z = np.asarray(Z, dtype=float)
     if Z.ndim != 2 or Z.shape[0] < 3 or not np.isfinite(Z).all():
         raise ValueError(f"Z must be a finite (m >= 3, n) matrix, got shape {Z.shape}")
