@@ -286,7 +286,8 @@ def test_environment_names_the_machine_and_the_direct_dependencies(tmp_path):
     assert set(env["packages"]) == set(provenance.direct_dependencies()) >= {"torch", "stable-baselines3"}
 
 
-def test_every_figure_is_a_pdf_and_a_200_dpi_png(results):
+def test_every_figure_is_a_pdf_and_a_200_dpi_png(results, monkeypatch):
+    """At the full budget; the fast budget (CI's smoke test) writes the PNG only."""
     from PIL import Image
 
     fig, ax = plt.subplots(figsize=(2, 1))
@@ -296,6 +297,9 @@ def test_every_figure_is_a_pdf_and_a_200_dpi_png(results):
     assert Image.open(png).info["dpi"][0] == pytest.approx(200, abs=1)
     with pytest.raises(ValueError, match="200 dpi"):
         repro.save_figure(fig, "01_low", dpi=90)
+    monkeypatch.setenv("PEG_BUDGET", "fast")
+    png = repro.save_figure(fig, "01_fast")
+    assert Image.open(png).info["dpi"][0] == pytest.approx(200, abs=1) and not png.with_suffix(".pdf").exists()
     plt.close(fig)
 
 

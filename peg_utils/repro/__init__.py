@@ -107,14 +107,16 @@ FIGURE_DPI = 200
 
 def save_figure(fig, name: str, dpi: int = FIGURE_DPI) -> Path:
     """Save a matplotlib figure as ``<results>/figures/<name>.png`` (at ``dpi``, at least 200) and
-    ``<name>.pdf``, atomically; return the PNG's path."""
+    ``<name>.pdf``, atomically; return the PNG's path. At the fast budget (CI's smoke test, whose results
+    are never kept) only the PNG, which saves about half a second per figure."""
     if not name or "/" in name or name.endswith((".png", ".pdf")):
         raise ValueError(f"figure name must be a plain stem like '05_knot_dags', got {name!r}")
     if dpi < FIGURE_DPI:
         raise ValueError(f"figures are saved at >= {FIGURE_DPI} dpi, got {dpi}")
     folder = results_dir() / "figures"
-    atomic_write(folder / f"{name}.pdf", lambda fh: fig.savefig(fh, format="pdf", bbox_inches="tight",
-                                                               metadata={"CreationDate": None}))  # same bytes per run
+    if budget() != "fast":
+        atomic_write(folder / f"{name}.pdf", lambda fh: fig.savefig(fh, format="pdf", bbox_inches="tight",
+                                                                   metadata={"CreationDate": None}))  # same bytes
     return atomic_write(folder / f"{name}.png",
                         lambda fh: fig.savefig(fh, format="png", dpi=dpi, bbox_inches="tight"))
 
