@@ -16,7 +16,8 @@ import pandas as pd
 
 from peg_utils.analysis import compare_edges
 from peg_utils.io import select_config
-from peg_utils.peglearn import PerformanceGraph, learn_graph, reduce_graph
+from peg_utils.peglearn import PerformanceGraph, _mean_graph, learn_graph, reduce_graph
+from peg_utils.score_input import as_score_matrix, check_eps
 
 from .data import CRITERIA, SKILLS
 
@@ -128,8 +129,11 @@ def frequency_digraph(graph: PerformanceGraph, boot: np.ndarray) -> nx.DiGraph:
 
 
 def eps_sensitivity(Z, eps_grid: Iterable[float]) -> np.ndarray:
-    """Number of edges of `learn_graph(Z, eps)` for each eps of the grid."""
-    return np.array([len(learn_graph(Z, e).edges()) for e in eps_grid], dtype=int)
+    """Number of edges of `learn_graph(Z, eps)` for each eps of the grid: its mean graph reduced at each eps,
+    as `learn_graph` computes them, without building each graph (its networkx DAG and weights: 95% of the time)."""
+    arr, names = as_score_matrix(Z)
+    return np.array([np.count_nonzero(reduce_graph(_mean_graph(arr, check_eps(e), names), e) > 0) for e in eps_grid],
+                    dtype=int)
 
 
 def vote_graph(graphs: Iterable[PerformanceGraph]) -> PerformanceGraph:
