@@ -6,8 +6,8 @@ process to compile the same modules again, and where PYTHONDONTWRITEBYTECODE is 
 run. So this script imports every ``peg_utils`` module and the libraries they and the tests use, runs
 the few things that import more on first use (an optimiser step, a figure saved as PNG and PDF, a
 property test, a notebook kernel), and compiles the test tooling's packages whole. The torch half runs
-in a second process beside the rest. Run it with bytecode writing allowed (`make setup` unsets
-PYTHONDONTWRITEBYTECODE).
+in a second process beside the rest, and compiles the tooling when it is done. Run it with bytecode
+writing allowed (`make setup` unsets PYTHONDONTWRITEBYTECODE).
 """
 
 import compileall
@@ -81,14 +81,14 @@ def package() -> None:
 def main() -> None:
     if sys.flags.dont_write_bytecode:
         raise SystemExit("compile_bytecode.py: bytecode writing is off (PYTHONDONTWRITEBYTECODE): nothing written")
-    if sys.argv[1:] == ["torch"]:
-        return torch_side()
+    if sys.argv[1:] == ["torch"]:  # the shorter half, so it compiles the tooling too
+        torch_side()
+        return tooling()
     other = subprocess.Popen([sys.executable, __file__, "torch"])
     rest()
     if other.wait() != 0:
-        raise SystemExit(f"compile_bytecode.py: the torch-side import failed (exit {other.returncode})")
+        raise SystemExit(f"compile_bytecode.py: the torch half or the tooling failed (exit {other.returncode})")
     package()
-    tooling()
     print(f"compile_bytecode.py: the bytecode of {len(sys.modules)} imported modules is written")
 
 
