@@ -128,12 +128,29 @@ def frequency_digraph(graph: PerformanceGraph, boot: np.ndarray) -> nx.DiGraph:
     return out
 
 
-def eps_sensitivity(Z, eps_grid: Iterable[float]) -> np.ndarray:
-    """Number of edges of `learn_graph(Z, eps)` for each eps of the grid: its mean graph reduced at each eps,
-    as `learn_graph` computes them, without building each graph (its networkx DAG and weights: 95% of the time)."""
+def _edges_over_eps(Z, eps_grid: Iterable[float]) -> tuple[tuple[str, ...], list[np.ndarray]]:
+    """The spec names and, for each eps of the grid, the (n, n) edge mask of `learn_graph(Z, eps)`: its mean graph
+    reduced at that eps, as `learn_graph` computes them, without building each graph (its networkx DAG and
+    weights, most of the time)."""
     arr, names = as_score_matrix(Z)
-    return np.array([np.count_nonzero(reduce_graph(_mean_graph(arr, check_eps(e), names), e) > 0) for e in eps_grid],
-                    dtype=int)
+    return names, [reduce_graph(_mean_graph(arr, check_eps(e), names), e) > 0 for e in eps_grid]
+
+
+def eps_sensitivity(Z, eps_grid: Iterable[float]) -> np.ndarray:
+    """Number of edges of `learn_graph(Z, eps)` for each eps of the grid."""
+    return np.array([edges.sum() for edges in _edges_over_eps(Z, eps_grid)[1]], dtype=int)
+
+
+def matched_over_eps(df: pd.DataFrame, reference: Mapping, eps_grid: Iterable[float]) -> np.ndarray:
+    """For each eps of the grid, the reference edges (group -> edges) that the groups' graphs at that eps match,
+    summed over the reference's groups: `comparison_table`'s total "matched" of `level_graphs(df, eps)`."""
+    eps_grid, groups = list(eps_grid), level_groups(df)
+    total = np.zeros(len(eps_grid), dtype=int)
+    for g in reference:
+        names, masks = _edges_over_eps(groups[g][list(CRITERIA)], eps_grid)
+        total += [compare_edges([(names[i], names[j]) for i, j in np.argwhere(mask)], reference[g])["matched"]
+                  for mask in masks]
+    return total
 
 
 def vote_graph(graphs: Iterable[PerformanceGraph]) -> PerformanceGraph:

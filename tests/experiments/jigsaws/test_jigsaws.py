@@ -247,14 +247,19 @@ def test_eps_at_most_one_vote_equals_eps_zero_and_graphs_shrink_with_eps(m, seed
     assert counts.tolist() == [len(learn_graph(Z, e).edges()) for e in (0.0, 0.5, 1.0)]
 
 
-def test_edge_counts_over_the_notebooks_eps_grid_equal_learn_graphs():
-    """`eps_sensitivity` skips building the graphs; on the notebook's whole grid its counts are `learn_graph`'s."""
+def test_edge_counts_over_the_notebooks_eps_grid_equal_those_of_learn_graph():
+    """`eps_sensitivity` and `matched_over_eps` skip building the graphs; on the notebook's whole grid their counts
+    are those of `learn_graph`'s graphs."""
     df = J.load_task(ROOT / "data" / "jigsaws_ratings", "Knot_Tying", synthetic=True)
     for rows in A.level_groups(df).values():
         Z = rows[list(J.CRITERIA)]
         counts = A.eps_sensitivity(Z, A.EPS_SWEEP)
         assert counts.tolist() == [len(learn_graph(Z, e).edges()) for e in A.EPS_SWEEP]
         assert len(set(counts.tolist())) > 3  # the grid spans graphs of different sizes
+    matched = A.matched_over_eps(df, paper_edges(), A.EPS_SWEEP)
+    assert matched.tolist() == [A.comparison_table(A.level_graphs(df, e), paper_edges()).loc["total", "matched"]
+                                for e in A.EPS_SWEEP]
+    assert len(set(matched.tolist())) > 3
 
 
 def test_bootstrap_summaries():
