@@ -111,9 +111,10 @@ def main(argv: list[str] | None = None) -> dict:
     from .experiments.mir import bench as bench_mir
 
     report["mir_env_steps_per_s"] = round(bench_mir.main(["--steps", "200", "--repeats", "1"] if args.quick else []), 1)
-    print("MiR training, PPO and TD3 side by side (both cores busy) ...", flush=True)
+    print("MiR training, PPO and TD3 " + ("one after the other (a smoke test)" if args.quick else
+                                          "side by side (both cores busy)") + " ...", flush=True)
     training = bench_mir.training_speed(*((2_048, 300) if args.quick else (60_000, 10_000)),
-                                        env_steps_per_s=report["mir_env_steps_per_s"])
+                                        env_steps_per_s=report["mir_env_steps_per_s"], side_by_side=not args.quick)
     report["mir_training"] = [{k: round(v, 3) if isinstance(v, float) else v for k, v in r.items()} for r in training]
     print(bench_mir.training_text(training), flush=True)
     if not args.quick:

@@ -17,7 +17,7 @@ def test_quick_bench_runs_every_step_and_agrees_with_the_literal_loop(capsys):
     assert set(training) == {"PPO", "TD3"} and all(r["steps_per_s"] > 0 for r in training.values())
     for r in training.values():  # the shares split the run's wall time
         assert abs(r["env_share"] + r["policy_share"] + r["update_share"] - 1) < 1e-2 and r["update_share"] > 0
-    assert "PPO training:" in out and "network updates" in out
+    assert "PPO training:" in out and "network updates" in out and "per job alone" in out  # one after the other
 
 
 def test_literal_loop_is_alg2_on_a_hand_example():

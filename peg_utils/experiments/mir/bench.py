@@ -90,25 +90,29 @@ def _train_timed(job: tuple[str, int]) -> dict:
             "steps_per_s": steps / wall}
 
 
-def training_speed(ppo_steps: int = 60_000, td3_steps: int = 10_000, env_steps_per_s: float | None = None) -> list:
-    """`_train_timed` for PPO and TD3 side by side (two processes); each with its share of time in the
-    env (at ``env_steps_per_s``, measured alone if not given), the rest of collection, and updates."""
+def training_speed(ppo_steps: int = 60_000, td3_steps: int = 10_000, env_steps_per_s: float | None = None,
+                   side_by_side: bool = True) -> list:
+    """`_train_timed` for PPO and TD3 side by side (two processes; ``side_by_side=False``: one after the other
+    in this one, for a smoke test); each with its share of time in the env (at ``env_steps_per_s``, measured
+    alone if not given), the rest of collection, and updates."""
     from joblib import Parallel, delayed
 
     env_rate = env_steps_per_s or measure(10_000)["steps_per_s"]
-    rows = Parallel(n_jobs=2)(delayed(_train_timed)(job) for job in (("PPO", ppo_steps), ("TD3", td3_steps)))
+    jobs = (("PPO", ppo_steps), ("TD3", td3_steps))
+    rows = Parallel(n_jobs=2)(map(delayed(_train_timed), jobs)) if side_by_side else list(map(_train_timed, jobs))
     for row in rows:
         env = min(row["steps"] / env_rate, row["collect_s"])
         row.update(env_share=env / row["wall_s"], policy_share=(row["collect_s"] - env) / row["wall_s"],
                    update_share=1 - row["collect_s"] / row["wall_s"], target=TRAINING_TARGETS[row["algo"]],
-                   env_ratio=row["steps_per_s"] / env_rate)
+                   env_ratio=row["steps_per_s"] / env_rate, side_by_side=side_by_side)
     return rows
 
 
 def training_text(rows: list) -> str:
     """One line per algorithm: speed against its target and where the time goes."""
     return "\n".join(
-        f"{r['algo']} training: {r['steps_per_s']:,.0f} env steps/s per job with both cores busy, "
+        f"{r['algo']} training: {r['steps_per_s']:,.0f} env steps/s per job "
+        f"{'with both cores busy' if r['side_by_side'] else 'alone'}, "
         f"{r['env_ratio']:.2f} of the env's own speed (target >= {r['target']:,}: "
         f"{'met' if r['steps_per_s'] >= r['target'] else 'NOT met'}); time in env steps {r['env_share']:.0%}, "
         f"policy forward passes and buffers {r['policy_share']:.0%}, network updates {r['update_share']:.0%}"
