@@ -43,11 +43,15 @@ UV_LOCK := $(PIP) --require-hashes -r bootstrap.lock $(NO_FOLDER_NOTES) && \
     -r environment.lock
 INSTALL_LOCK := $(if $(filter uv,$(INSTALLER)),\
   { $(UV_LOCK) || { echo "uv could not install environment.lock: pip installs it"; $(PIP_LOCK); }; },$(PIP_LOCK))
+# peg_utils itself, editable: uv took 2.3 s where pip took 7.3 (one run each, beside a training run).
+PIP_EDITABLE := $(PIP) --no-deps --no-build-isolation -e .
+INSTALL_EDITABLE := $(if $(filter uv,$(INSTALLER)),\
+  { $(VENV)/bin/uv pip install --quiet --python $(PY) --no-deps --no-build-isolation -e . || $(PIP_EDITABLE); },\
+  $(PIP_EDITABLE))
 
 $(STAMP): environment.lock bootstrap.lock pyproject.toml
 	$(call timed,setup: $(VENV) from environment.lock ($(INSTALLER)), \
-	  $(PYTHON3) -m venv $(VENV) && $(INSTALL_LOCK) && \
-	  $(PIP) --no-deps --no-build-isolation -e . && \
+	  $(PYTHON3) -m venv $(VENV) && $(INSTALL_LOCK) && $(INSTALL_EDITABLE) && \
 	  env -u PYTHONDONTWRITEBYTECODE $(PY) tools/compile_bytecode.py && \
 	  touch $(STAMP))
 
