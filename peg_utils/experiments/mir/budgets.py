@@ -46,10 +46,10 @@ def _config(**sizes) -> Config:
 
 #: ``paper``: the paper's 3e6 PPO steps; its D4PG ran "under similar training conditions", so 3e6 too.
 #: ``full``'s PPO budget is twice the 800k steps whose curves still rose by 0.11-0.17 over their last 30%.
-#: ``fast`` is a smoke test of every step (CI): a small reward MLP, 2 test layouts, and PPO rollouts of
-#: 16 envs x 64 steps (1,024 steps, two of them in 2,048) instead of the pilots' 16 x 512, so that a run
-#: does not collect four times its budget; it learns nothing, and is not meant to.
-CONFIGS = {"fast": _config(ppo_steps=2_048, td3_steps=500, max_epochs=1, episodes=2, bench_steps=3_000, seeds=2,
+#: ``fast`` is a smoke test of every step (CI): a small reward MLP, 2 test layouts, 250 TD3 steps and one
+#: PPO rollout of 16 envs x 64 steps (1,024 steps) instead of the pilots' 16 x 512, so that a run does not
+#: collect eight times its budget; it learns nothing, and is not meant to.
+CONFIGS = {"fast": _config(ppo_steps=1_024, td3_steps=250, max_epochs=1, episodes=2, bench_steps=3_000, seeds=2,
                            curve_points=2, curve_episodes=1, reward_hidden=(64, 64),
                            ppo=dict(PPO_KWARGS, n_steps=64)),
            "full": _config(ppo_steps=1_600_000, td3_steps=300_000, max_epochs=15, episodes=100, bench_steps=20_000,
