@@ -69,7 +69,7 @@ class Config:
 
 
 CONFIGS = {
-    "fast": Config(layouts=2, seeds={5: 1, 8: 1, 15: 1}, m_seeds=1, sweep_seeds=2, irl_iterations=20,
+    "fast": Config(layouts=2, seeds={5: 1, 8: 1, 15: 1}, m_seeds=1, sweep_seeds=2, irl_iterations=10,
                    episodes={5: 300, 8: 500, 15: 500}, m_values=(2, 8, 32)),
     "full": Config(layouts=5, seeds={5: 6, 8: 6, 15: 3}, m_seeds=6, sweep_seeds=10,
                    episodes={5: 3000, 8: 8000, 15: 30000}, m_values=(2, 4, 8, 16, 32, 64, 128)),
