@@ -38,16 +38,14 @@ PIP := $(PY) -m pip install --quiet --disable-pip-version-check
 # pip's note on each index folder that lacks a package is noise here.
 NO_FOLDER_NOTES := 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }
 PIP_LOCK := $(PIP) --require-hashes -r environment.lock $(NO_FOLDER_NOTES)
+UV := $(VENV)/bin/uv pip install --quiet --python $(PY)
 UV_LOCK := $(PIP) --require-hashes -r bootstrap.lock $(NO_FOLDER_NOTES) && \
-  $(VENV)/bin/uv pip install --quiet --python $(PY) --require-hashes --index-strategy unsafe-best-match \
-    -r environment.lock
+  $(UV) --require-hashes --index-strategy unsafe-best-match -r environment.lock
 INSTALL_LOCK := $(if $(filter uv,$(INSTALLER)),\
   { $(UV_LOCK) || { echo "uv could not install environment.lock: pip installs it"; $(PIP_LOCK); }; },$(PIP_LOCK))
 # peg_utils itself, editable: uv took 2.3 s where pip took 7.3 (one run each, beside a training run).
-PIP_EDITABLE := $(PIP) --no-deps --no-build-isolation -e .
-INSTALL_EDITABLE := $(if $(filter uv,$(INSTALLER)),\
-  { $(VENV)/bin/uv pip install --quiet --python $(PY) --no-deps --no-build-isolation -e . || $(PIP_EDITABLE); },\
-  $(PIP_EDITABLE))
+EDITABLE := --no-deps --no-build-isolation -e .
+INSTALL_EDITABLE := $(if $(filter uv,$(INSTALLER)),{ $(UV) $(EDITABLE) || $(PIP) $(EDITABLE); },$(PIP) $(EDITABLE))
 
 $(STAMP): environment.lock bootstrap.lock pyproject.toml
 	$(call timed,setup: $(VENV) from environment.lock ($(INSTALLER)), \
