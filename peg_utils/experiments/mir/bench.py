@@ -99,7 +99,7 @@ def training_speed(ppo_steps: int = 60_000, td3_steps: int = 10_000, env_steps_p
 
     env_rate = env_steps_per_s or measure(10_000)["steps_per_s"]
     jobs = (("PPO", ppo_steps), ("TD3", td3_steps))
-    rows = Parallel(n_jobs=2)(map(delayed(_train_timed), jobs)) if side_by_side else list(map(_train_timed, jobs))
+    rows = Parallel(n_jobs=2 if side_by_side else 1)(map(delayed(_train_timed), jobs))  # 1: in this process
     for row in rows:
         env = min(row["steps"] / env_rate, row["collect_s"])
         row.update(env_share=env / row["wall_s"], policy_share=(row["collect_s"] - env) / row["wall_s"],
