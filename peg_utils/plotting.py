@@ -348,8 +348,9 @@ def learning_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], ax=None, t
         color = (colors or {}).get(name)
         per_step = [rate_interval(col) for col in rates.T]
         mean = np.array([m for m, _ in per_step])
+        label = f"{name} (mean of {len(rates)} seeds, 95% band)" if len(rates) > 1 else f"{name} (1 seed)"
         (line,) = ax.plot(steps, mean, marker="o", ms=3, lw=1.8, color=color, ls=(linestyles or {}).get(name, "-"),
-                          label=f"{name} (mean of {len(rates)} seeds, 95% band)")
+                          label=label)
         ax.fill_between(steps, [ci[0] for _, ci in per_step], [ci[1] for _, ci in per_step], color=line.get_color(),
                         alpha=0.2, lw=0)
         for seed_rates in rates:

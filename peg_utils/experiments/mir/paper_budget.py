@@ -83,18 +83,42 @@ def differences(longer_table: pd.DataFrame) -> dict:
     return {algo: difference(longer_table, algo) for algo in ALGOS}
 
 
+def curves_figure(longer: list[AgentRun], algo: str, cfg: me.Config | None = None):
+    """``algo``'s paper-budget learning curves (mean over its recorded seeds, each seed thin), or None while
+    it has no record."""
+    import matplotlib.pyplot as plt
+
+    from peg_utils.plotting import learning_curves
+
+    runs = [r for r in longer if r.algo == algo]
+    if not runs:
+        return None
+    cfg = cfg or budgets.config("paper")
+    whose = "the paper's PPO budget" if algo == "TD3" else "the paper's budget"
+    fig, ax = plt.subplots(figsize=(7.5, 3.8))
+    learning_curves({mr.LABELS[k]: v for k, v in mruns.curves(runs).items()}, ax=ax,
+                    colors={mr.LABELS[k]: c for k, c in mr.COLORS.items()},
+                    title=f"{algo} at {_planned_steps(cfg, algo):,} steps ({whose}): success on {cfg.curve_episodes} "
+                          "fixed layouts")
+    fig.tight_layout()
+    return fig
+
+
 def progress_text(longer: list[AgentRun], steps_per_s: float, cfg: me.Config | None = None) -> str:
-    """How many of each algorithm's planned paper-budget runs are recorded and, for one not complete,
-    what the rest cost at ``steps_per_s`` per run (this budget's measured speed of that algorithm)."""
+    """How many of each algorithm's planned paper-budget runs are recorded and, for TD3 while not complete,
+    what the rest cost per run: at the recorded TD3 paper-budget runs' own mean speed, or before there is one at
+    ``steps_per_s`` (this budget's measured TD3 speed)."""
     cfg = cfg or budgets.config("paper")
     lines = []
     for algo, agents in ALGOS.items():
         planned, done = len(agents) * cfg.seeds, sum(r.algo == algo for r in longer)
         if done == planned:
             continue
-        steps = _planned_steps(cfg, algo)
-        hours = steps / steps_per_s / 3600 if algo == "TD3" else None
-        cost = (f" At {steps_per_s:,.0f} steps/s per run (this budget's TD3 runs) a run takes {hours:.1f} h, "
+        steps, own = _planned_steps(cfg, algo), [r.steps / r.train_seconds for r in longer if r.algo == algo]
+        speed, whose = ((sum(own) / len(own), "the recorded runs' mean") if own
+                        else (steps_per_s, "this budget's TD3 runs"))
+        hours = steps / speed / 3600 if algo == "TD3" else None
+        cost = (f" At {speed:,.0f} steps/s per run ({whose}) a run takes {hours:.1f} h, "
                 f"{hours * (planned - done):.0f} CPU-hours for the rest." if hours else "")
         lines.append(f"- **{algo} at {steps:,} steps**: {done} of {planned} planned runs recorded; "
                      f"`{_command(algo)}` runs the rest, resuming where it stopped.{cost}")

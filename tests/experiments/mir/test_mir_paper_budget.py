@@ -18,10 +18,10 @@ PAPER_CFG = budgets.config("paper")
 CODE = code_hash(run_record.__module__)
 
 
-def _write(folder, name, item, rate, curve):
+def _write(folder, name, item, rate, curve, train_seconds=1.0):
     key = job_key(run_record, item, CODE)
     run = AgentRun(item[0], item[1], item[2], PAPER_CFG.ppo_steps, SuccessRate(int(rate * 100), 100, rate, (0.0, 1.0)),
-                   curve, 1.0)
+                   curve, train_seconds)
     (folder / f"{name}.json").write_text(json.dumps({"key": key, "item": repr(item), "commit": "ccc",
                                                      "result": run.record()}))
     return key
@@ -41,7 +41,7 @@ def folder(tmp_path):
             keys.add(_write(tmp_path, f"{kind}{seed}", item, 0.8 if kind == "expert" else 0.7 + 0.05 * seed,
                             flat if kind == "expert" else rising))
     td3_item = plan(PAPER_CFG)[0]                           # a TD3 paper-budget record (seed 0, expert)
-    _write(tmp_path, "td3", td3_item, 0.5, flat)
+    _write(tmp_path, "td3", td3_item, 0.5, flat, train_seconds=PAPER_CFG.td3_steps / 300)   # 300 steps/s
     return tmp_path, keys
 
 
@@ -119,10 +119,29 @@ def test_the_progress_counts_each_algorithms_recorded_runs_and_costs_the_rest_fr
     text = pb.progress_text(pb.recorded(path), 250.0, PAPER_CFG).splitlines()
     planned = 2 * PAPER_CFG.seeds
     assert text[0].startswith("- **PPO at 3,000,000 steps**") and f"6 of {planned} planned runs recorded" in text[0]
-    hours = PAPER_CFG.td3_steps / 250 / 3600
+    hours = PAPER_CFG.td3_steps / 300 / 3600          # the recorded TD3 run's own speed, not the 250 given
     assert f"1 of {planned} planned runs recorded" in text[1] and "--algo TD3" in text[1]
     assert f"{hours:.1f} h" in text[1] and f"{hours * (planned - 1):.0f} CPU-hours for the rest" in text[1]
-    assert "250 steps/s" in text[1]
+    assert "300 steps/s per run (the recorded runs' mean)" in text[1]
+    before = pb.progress_text(pb.recorded(path, agents=pb.AGENTS), 250.0, PAPER_CFG).splitlines()
+    assert "0 of" in before[1] and "250 steps/s per run (this budget's TD3 runs)" in before[1]   # no TD3 record yet
+    assert f"{PAPER_CFG.td3_steps / 250 / 3600:.1f} h" in before[1]
+
+
+def test_the_curves_figure_is_drawn_per_algorithm_from_its_records_only(folder):
+    import matplotlib.pyplot as plt
+
+    path, _ = folder
+    runs = pb.recorded(path)
+    td3 = pb.curves_figure(runs, "TD3", PAPER_CFG)
+    (ax,) = td3.axes
+    assert "TD3 at 3,000,000 steps (the paper's PPO budget)" in ax.get_title()
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["TD3 (for D4PG), expert reward (1 seed)"]
+    ppo = pb.curves_figure(runs, "PPO", PAPER_CFG)
+    legend = [t.get_text() for t in ppo.axes[0].get_legend().get_texts()]
+    assert len(legend) == 2 and all("(mean of 3 seeds, 95% band)" in t for t in legend)
+    assert pb.curves_figure(pb.recorded(path, agents=pb.AGENTS), "TD3", PAPER_CFG) is None
+    plt.close("all")
 
 
 def test_one_seed_gives_no_interval_and_no_verdict(folder):
