@@ -171,8 +171,9 @@ def rows(longer_table: pd.DataFrame, diffs: dict, cfg: me.Config, agents=ALL_AGE
                         "note": f"no run recorded yet ({_command(algo)})"})
             continue
         row = longer_table.loc[agent]
-        label = (f"{_label(agent, int(row.steps))}: success, mean over {int(row.n_seeds)} seeds "
-                 "(95% t-interval over seeds)")
+        label = f"{_label(agent, int(row.steps))}: success, " + (
+            f"mean over {int(row.n_seeds)} seeds (95% t-interval over seeds)" if row.n_seeds >= 2
+            else "one seed (no interval over seeds)")
         out.append({"key": key, "label": label, "paper": mr.PAPER[agent], "reproduced": row.success,
                     "unit": "fraction", "n": cfg.episodes,
                     **({"ci95": [row.ci_lo, row.ci_hi], "half_width": row.half_width, "ci_over": "seeds"}

@@ -154,5 +154,6 @@ def test_one_seed_gives_no_interval_and_no_verdict(folder):
     assert "no interval, so no verdict yet" in text and "differs" not in text
     rows = pb.rows(table, pb.differences(table), PAPER_CFG, agents=pb.AGENTS)[:2]
     assert all("ci95" not in r and r["note"].startswith("one seed") for r in rows)
+    assert all(r["label"].endswith("success, one seed (no interval over seeds)") for r in rows)
     from peg_utils.repro.summary import verdict
     assert {verdict(r["paper"], r["reproduced"], ci95=r.get("ci95"), unit=r["unit"]) for r in rows} == {"no interval"}
