@@ -17,6 +17,7 @@ import argparse
 
 import pandas as pd
 
+from peg_utils.repro import MIN_SEEDS
 from peg_utils.repro.summary import verdict
 
 from . import budgets
@@ -56,11 +57,10 @@ def table(longer: list[AgentRun], summary: pd.DataFrame, cfg: me.Config) -> pd.D
     rule = mr.budget_verdicts(mruns.curves(longer))
     rows = []
     for agent, s in here.iterrows():
-        now, spread = summary.loc[agent], s.n_seeds >= 2  # one seed has no interval over seeds
+        now, enough = summary.loc[agent], s.n_seeds >= MIN_SEEDS  # fewer seeds: no value, no interval
         rows.append({"agent": agent, "steps": int(rule.loc[agent, "steps"]), "n_seeds": int(s.n_seeds),
-                     "success": round(float(s.success), 3), "ci_lo": round(float(s.ci_lo), 3) if spread else None,
-                     "ci_hi": round(float(s.ci_hi), 3) if spread else None,
-                     "half_width": round(float(s.half_width), 3) if spread else None,
+                     **{name: round(float(s[name]), 3) if enough else None
+                        for name in ("success", "ci_lo", "ci_hi", "half_width")},
                      "per_seed": s.per_seed, "rise_last_30pct": rule.loc[agent, "rise_last_30pct"],
                      "plateaued": bool(rule.loc[agent, "plateaued"]), "success_budget": round(float(now.success), 3),
                      "steps_budget": _planned_steps(cfg, agent.split("_")[0])})
@@ -69,9 +69,9 @@ def table(longer: list[AgentRun], summary: pd.DataFrame, cfg: me.Config) -> pd.D
 
 def difference(longer_table: pd.DataFrame, algo: str = "PPO") -> dict | None:
     """``algo``'s PeGLearn minus expert at the paper's budget (`report.difference`: Welch 95% interval over
-    seeds), beside the paper's; None unless both agents have at least 2 seeds."""
+    seeds), beside the paper's; None unless both agents have at least `MIN_SEEDS` seeds."""
     agents = [f"{algo}_{kind}" for kind in ("peglearn", "expert")]
-    if not set(agents) <= set(longer_table.index) or (longer_table.loc[agents, "n_seeds"] < 2).any():
+    if not set(agents) <= set(longer_table.index) or (longer_table.loc[agents, "n_seeds"] < MIN_SEEDS).any():
         return None
     comp = mr.comparisons(longer_table, algos=(algo,)).loc[algo]
     return {"ours": float(comp.ours_diff), "ci95": [float(comp.ci_lo), float(comp.ci_hi)],
@@ -132,14 +132,16 @@ def text(longer_table: pd.DataFrame, diffs: dict, planned_seeds: int) -> str:
     lines = []
     for agent, row in longer_table.iterrows():
         state = "has plateaued" if row.plateaued else "is still rising"
-        if row.n_seeds >= 2:
+        if row.n_seeds >= MIN_SEEDS:
             said = verdict(mr.PAPER[agent], row.success, ci95=[row.ci_lo, row.ci_hi], unit="fraction",
                            half_width=float(row.half_width))
-            value = f"[{row.ci_lo:.2f}, {row.ci_hi:.2f}] "
+            value = f"{row.success:.2f} [{row.ci_lo:.2f}, {row.ci_hi:.2f}] over"
             reading = f"The paper's {mr.PAPER[agent]:.2f} is {mr.READING[said]}."
         else:
-            value, reading = "", f"One seed has no interval, so no verdict yet (the paper: {mr.PAPER[agent]:.2f})."
-        lines.append(f"- **{mr.LABELS[agent]}, {row.steps:,} steps**: {row.success:.2f} {value}over {row.n_seeds} of "
+            value = "no value yet:"
+            reading = (f"Fewer than {MIN_SEEDS} seeds give no value and no verdict yet (the paper: "
+                       f"{mr.PAPER[agent]:.2f}).")
+        lines.append(f"- **{mr.LABELS[agent]}, {row.steps:,} steps**: {value} {row.n_seeds} of "
                      f"{planned_seeds} planned seeds (per seed {row.per_seed}; {row.success_budget:.2f} at "
                      f"{row.steps_budget:,} steps). The last 30% of training changed its mean curve by "
                      f"{row.rise_last_30pct:+.2f}, so it {state} (rule: change < {mr.PLATEAU_TOL}). {reading}")
@@ -171,13 +173,15 @@ def rows(longer_table: pd.DataFrame, diffs: dict, cfg: me.Config, agents=ALL_AGE
                         "note": f"no run recorded yet ({_command(algo)})"})
             continue
         row = longer_table.loc[agent]
+        enough = row.n_seeds >= MIN_SEEDS
         label = f"{_label(agent, int(row.steps))}: success, " + (
-            f"mean over {int(row.n_seeds)} seeds (95% t-interval over seeds)" if row.n_seeds >= 2
-            else "one seed (no interval over seeds)")
-        out.append({"key": key, "label": label, "paper": mr.PAPER[agent], "reproduced": row.success,
+            f"mean over {int(row.n_seeds)} seeds (95% t-interval over seeds)" if enough
+            else f"{int(row.n_seeds)} of {cfg.seeds} seeds recorded (no value before {MIN_SEEDS})")
+        out.append({"key": key, "label": label, "paper": mr.PAPER[agent], "reproduced": row.success if enough else None,
                     "unit": "fraction", "n": cfg.episodes,
-                    **({"ci95": [row.ci_lo, row.ci_hi], "half_width": row.half_width, "ci_over": "seeds"}
-                       if row.n_seeds >= 2 else {"note": "one seed: no interval over seeds"}),
+                    **({"ci95": [row.ci_lo, row.ci_hi], "half_width": row.half_width, "ci_over": "seeds"} if enough
+                       else {"note": f"fewer than {MIN_SEEDS} seeds: no value and no interval yet (per-seed values "
+                                     "kept)"}),
                     "n_seeds": int(row.n_seeds), "n_test_layouts": cfg.episodes, "per_seed": row.per_seed,
                     "plateaued": bool(row.plateaued)})
     for algo in dict.fromkeys(a for a, _ in agents):
@@ -186,7 +190,7 @@ def rows(longer_table: pd.DataFrame, diffs: dict, cfg: me.Config, agents=ALL_AGE
         paper = round(mr.PAPER[f"{algo}_peglearn"] - mr.PAPER[f"{algo}_expert"], 3)  # as `difference` has it
         if diff is None:
             out.append({"key": key, "label": label, "paper": paper, "reproduced": None, "unit": "fraction",
-                        "note": "needs at least 2 recorded seeds of both rewards"})
+                        "note": f"needs at least {MIN_SEEDS} recorded seeds of both rewards"})
             continue
         out.append({"key": key, "label": label, "paper": paper, "reproduced": diff["ours"], "unit": "fraction",
                     "ci95": diff["ci95"], "ci_over": "seeds",

@@ -89,8 +89,8 @@ def test_an_agent_without_records_has_its_rows_recorded_as_missing_beside_the_pa
     td3_diff = rows["mir_td3_paper_budget_difference_peglearn_expert"]
     assert td3_diff["reproduced"] is None and td3_diff["paper"] == pytest.approx(-0.03)
     assert verdict(missing["paper"], missing["reproduced"], unit="fraction") == MISSING
-    one_seed = rows["mir_td3_paper_budget_success_expert"]                 # recorded, one seed: no interval
-    assert one_seed["reproduced"] == pytest.approx(0.5) and "ci95" not in one_seed
+    one_seed = rows["mir_td3_paper_budget_success_expert"]                 # recorded, one seed: no value yet
+    assert one_seed["reproduced"] is None and "ci95" not in one_seed and one_seed["per_seed"] == [0.5]
     assert "the paper's PPO budget" in one_seed["label"] and "3,000,000 steps" in one_seed["label"]
 
 
@@ -144,16 +144,21 @@ def test_the_curves_figure_is_drawn_per_algorithm_from_its_records_only(folder):
     plt.close("all")
 
 
-def test_one_seed_gives_no_interval_and_no_verdict(folder):
+@pytest.mark.parametrize("seeds", [1, 2])
+def test_fewer_than_min_seeds_give_no_value_no_interval_and_no_verdict(folder, seeds):
+    from peg_utils import repro
+    from peg_utils.repro.summary import MISSING, verdict
+
     path, _ = folder
     summary = pd.DataFrame({"success": [0.84, 0.84]}, index=["PPO_expert", "PPO_peglearn"])
-    first = [r for r in pb.recorded(path, agents=pb.AGENTS) if r.seed == 0]
+    first = [r for r in pb.recorded(path, agents=pb.AGENTS) if r.seed < seeds]
     table = pb.table(first, summary, budgets.config("full"))
-    assert table.ci_lo.isna().all() and table.half_width.isna().all()
+    assert table.success.isna().all() and table.ci_lo.isna().all() and table.half_width.isna().all()
+    assert pb.differences(table)["PPO"] is None
     text = pb.text(table, pb.differences(table), 5)
-    assert "no interval, so no verdict yet" in text and "differs" not in text
+    assert "Fewer than 3 seeds give no value and no verdict yet" in text and "differs" not in text
     rows = pb.rows(table, pb.differences(table), PAPER_CFG, agents=pb.AGENTS)[:2]
-    assert all("ci95" not in r and r["note"].startswith("one seed") for r in rows)
-    assert all(r["label"].endswith("success, one seed (no interval over seeds)") for r in rows)
-    from peg_utils.repro.summary import verdict
-    assert {verdict(r["paper"], r["reproduced"], ci95=r.get("ci95"), unit=r["unit"]) for r in rows} == {"no interval"}
+    assert all(r["reproduced"] is None and "ci95" not in r and len(r["per_seed"]) == seeds for r in rows)
+    assert all(r["label"].endswith(f"success, {seeds} of 5 seeds recorded (no value before 3)") for r in rows)
+    assert {verdict(r["paper"], r["reproduced"], ci95=r.get("ci95"), unit=r["unit"]) for r in rows} == {MISSING}
+    assert [repro._check_row(r) for r in rows] == rows                   # the rows pass the evidence rule
