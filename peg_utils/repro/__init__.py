@@ -123,8 +123,8 @@ def save_figure(fig, name: str, dpi: int = FIGURE_DPI) -> Path:
 
 ROW_KEYS = {"key", "label", "paper", "reproduced", "unit"}
 
-#: A value over training seeds (a row with ``n_seeds``) beside the paper's number needs at least this many seeds
-#: and its 95% interval; with fewer it is written as missing (null), its per-seed values kept beside it.
+#: A value over training seeds (a row with ``n_seeds``) beside the paper's number needs its 95% interval, and an
+#: interval over seeds (``ci_over: "seeds"``) at least this many; else it is written as missing (null).
 MIN_SEEDS = 3
 
 
@@ -145,7 +145,7 @@ def _check_row(row: dict) -> dict:
                          "it must be a number (or null for a missing value)")
     ci = row.get("ci95")
     if (_is_number(row["paper"]) and row["reproduced"] is not None and "n_seeds" in row
-            and (row["n_seeds"] < MIN_SEEDS or ci is None)):
+            and (ci is None or (row.get("ci_over") == "seeds" and row["n_seeds"] < MIN_SEEDS))):
         raise ValueError(f"metrics row {row['key']!r}: a value over {row['n_seeds']} seeds "
                          f"{'without' if ci is None else 'with'} a ci95; beside the paper's number it needs at least "
                          f"{MIN_SEEDS} seeds and their interval (write null until then)")
