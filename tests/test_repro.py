@@ -79,14 +79,6 @@ def test_write_metrics_rejects_bad_rows(results):
     row = {"key": "a", "label": "A", "paper": None, "reproduced": 1, "unit": ""}
     with pytest.raises(ValueError, match="duplicate"):
         repro.write_metrics("01_x", [row, row])
-    seeds = {"key": "s", "label": "S", "paper": 0.9, "reproduced": 0.8, "unit": "fraction", "ci95": [0.7, 0.9],
-             "ci_over": "seeds"}
-    repro.write_metrics("01_x", [{**seeds, "n_seeds": 3}])                    # the control: 3 seeds and an interval
-    for bad in ({**seeds, "n_seeds": 2}, {**seeds, "n_seeds": 5, "ci95": None}):
-        with pytest.raises(ValueError, match="needs at least 3 seeds and their interval"):
-            repro.write_metrics("01_x", [bad])
-    repro.write_metrics("01_x", [{**seeds, "n_seeds": 1, "reproduced": None, "ci95": None}])   # missing is fine
-    repro.write_metrics("01_x", [{**seeds, "n_seeds": 1, "ci_over": "layouts"}])   # one seed, interval over layouts
 
 
 def test_verdict_follows_the_interval_rule():

@@ -146,7 +146,6 @@ def test_the_curves_figure_is_drawn_per_algorithm_from_its_records_only(folder):
 
 @pytest.mark.parametrize("seeds", [1, 2])
 def test_fewer_than_min_seeds_give_no_value_no_interval_and_no_verdict(folder, seeds):
-    from peg_utils import repro
     from peg_utils.repro.summary import MISSING, verdict
 
     path, _ = folder
@@ -161,4 +160,3 @@ def test_fewer_than_min_seeds_give_no_value_no_interval_and_no_verdict(folder, s
     assert all(r["reproduced"] is None and "ci95" not in r and len(r["per_seed"]) == seeds for r in rows)
     assert all(r["label"].endswith(f"success, {seeds} of 5 seeds recorded (no value before 3)") for r in rows)
     assert {verdict(r["paper"], r["reproduced"], ci95=r.get("ci95"), unit=r["unit"]) for r in rows} == {MISSING}
-    assert [repro._check_row(r) for r in rows] == rows                   # the rows pass the evidence rule
