@@ -528,6 +528,35 @@ def test_tampered_metrics_are_named_and_nothing_is_written(results, tamper, mess
     assert {p: p.read_bytes() for p in results.rglob("*") if p.is_file()} == before
 
 
+@pytest.mark.parametrize("extra, allowed", [
+    ({"n_seeds": 2, "ci95": [0.5, 0.9], "ci_over": "seeds"}, False),  # an interval over too few seeds
+    ({"n_seeds": 5}, False),  # a value over seeds without its interval
+    ({"n_seeds": 5, "ci95": [0.5, 0.9], "ci_over": "seeds"}, True),
+    ({"n_seeds": 1, "ci95": [0.5, 0.9], "ci_over": "layouts"}, True),  # one seed, an interval over layouts
+    ({"n_seeds": 1, "reproduced": None}, True),  # missing until there are enough seeds
+])
+def test_outside_the_fast_budget_a_value_over_seeds_needs_its_interval_over_enough_seeds(results, monkeypatch,
+                                                                                        extra, allowed):
+    row = {"key": "a", "label": "A", "paper": 0.8, "reproduced": 0.7, "unit": "fraction", **extra}
+    monkeypatch.setenv("PEG_BUDGET", "fast")  # CI's smoke test has 1-2 seeds by design: never refused
+    repro.write_metrics("01_x", [row])
+    path = results / "01_x" / "metrics.json"
+    for name in ("full", "paper"):
+        monkeypatch.setenv("PEG_BUDGET", name)
+        if allowed:
+            repro.write_metrics("01_x", [row])
+            continue
+        with pytest.raises(ValueError, match=f"'a' \\({name} budget\\): a value over {extra['n_seeds']} seeds"):
+            repro.write_metrics("01_x", [row])
+        doc = json.loads(path.read_text())
+        assert doc["budget"] == "fast"  # the refused write left the file as it was; read by its own budget:
+        repro.read_metrics(path)
+        path.write_text(json.dumps({**doc, "budget": name}))
+        with pytest.raises(repro.MetricsError, match=f"{name} budget"):
+            repro.read_metrics(path)
+        path.write_text(json.dumps(doc))
+
+
 def test_a_key_in_two_notebooks_is_refused(results):
     row = {"key": "same", "label": "A", "paper": 1, "reproduced": 1, "unit": ""}
     repro.write_metrics("01_x", [row])

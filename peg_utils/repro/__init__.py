@@ -128,6 +128,19 @@ ROW_KEYS = {"key", "label", "paper", "reproduced", "unit"}
 MIN_SEEDS = 3
 
 
+def _check_seeds(row: dict, budget_name: str) -> None:
+    """Outside the fast budget (CI's smoke test, one or two seeds by design), a value over training seeds (a row
+    with ``n_seeds``) beside the paper's number needs its 95% interval, and an interval over seeds (``ci_over:
+    "seeds"``) at least `MIN_SEEDS` seeds; else the row must be written as missing (null)."""
+    if budget_name == "fast" or "n_seeds" not in row or not _is_number(row["paper"]) or row["reproduced"] is None:
+        return
+    ci = row.get("ci95")
+    if ci is None or (row.get("ci_over") == "seeds" and row["n_seeds"] < MIN_SEEDS):
+        raise ValueError(f"metrics row {row['key']!r} ({budget_name} budget): a value over {row['n_seeds']} seeds "
+                         f"{'without a ci95' if ci is None else 'with an interval over them'}; beside the paper's "
+                         f"number it needs its interval over at least {MIN_SEEDS} seeds (write null until then)")
+
+
 def _check_row(row: dict) -> dict:
     missing = ROW_KEYS - row.keys()
     if missing:
@@ -231,6 +244,8 @@ def write_metrics(notebook: str, rows: list[dict], runtime_s: float | None = Non
     `stamp_commit`'s: a full-budget run into the committed results refuses uncommitted code.
     """
     rows = [_check_row(dict(r)) for r in rows]
+    for r in rows:
+        _check_seeds(r, budget())
     keys = [r["key"] for r in rows]
     if len(set(keys)) != len(keys):
         raise ValueError(f"duplicate metrics keys: {sorted({k for k in keys if keys.count(k) > 1})}")
@@ -280,7 +295,7 @@ def read_metrics(path: Path) -> dict:
         raise MetricsError(f"{path}: needs a 'notebook' name and a 'rows' list")
     try:
         for r in doc["rows"]:
-            _check_row(r if isinstance(r, dict) else {"key": r})
+            _check_seeds(_check_row(r if isinstance(r, dict) else {"key": r}), str(doc.get("budget")))
     except ValueError as exc:
         raise MetricsError(f"{path}: {exc}") from None
     keys = [r["key"] for r in doc["rows"]]
