@@ -335,8 +335,10 @@ def learning_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], ax=None, t
                     colors: dict[str, str] | None = None, ylabel: str = "success rate",
                     linestyles: dict[str, str] | None = None):
     """Success vs training steps: per label, the mean over seeds (line), its 95% t-interval over seeds
-    (band, clipped to [0, 1]) and each seed (thin line). ``curves[label] = (steps (P,), rates (seeds, P))``;
-    ``colors`` / ``linestyles`` map a label to its colour (the method's) and line style (e.g. the algorithm's)."""
+    (band, clipped to [0, 1]; only from `repro.MIN_SEEDS` seeds, as for a metrics row) and each seed (thin
+    line). ``curves[label] = (steps (P,), rates (seeds, P))``; ``colors`` / ``linestyles`` map a label to its
+    colour (the method's) and line style (e.g. the algorithm's)."""
+    from .repro import MIN_SEEDS
     from .stats import rate_interval
 
     if ax is None:
@@ -348,11 +350,14 @@ def learning_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], ax=None, t
         color = (colors or {}).get(name)
         per_step = [rate_interval(col) for col in rates.T]
         mean = np.array([m for m, _ in per_step])
-        label = f"{name} (mean of {len(rates)} seeds, 95% band)" if len(rates) > 1 else f"{name} (1 seed)"
+        n = len(rates)
+        label = (f"{name} (1 seed)" if n == 1 else f"{name} (mean of {n} seeds, 95% band)" if n >= MIN_SEEDS
+                 else f"{name} (mean of {n} seeds; no band below {MIN_SEEDS})")
         (line,) = ax.plot(steps, mean, marker="o", ms=3, lw=1.8, color=color, ls=(linestyles or {}).get(name, "-"),
                           label=label)
-        ax.fill_between(steps, [ci[0] for _, ci in per_step], [ci[1] for _, ci in per_step], color=line.get_color(),
-                        alpha=0.2, lw=0)
+        if n >= MIN_SEEDS:
+            ax.fill_between(steps, [ci[0] for _, ci in per_step], [ci[1] for _, ci in per_step],
+                            color=line.get_color(), alpha=0.2, lw=0)
         for seed_rates in rates:
             ax.plot(steps, seed_rates, lw=0.6, alpha=0.5, color=line.get_color())
     ax.set_ylim(-0.02, 1.02)

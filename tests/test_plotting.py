@@ -255,3 +255,26 @@ def test_random_graphs_with_long_names_fit(seed):
         assert _geometry_problems(fig, list(g.specs)) == []
     finally:
         plt.close(fig)
+
+
+@pytest.mark.parametrize("n_seeds, label, bands", [
+    (1, "A (1 seed)", 0),
+    (2, "A (mean of 2 seeds; no band below 3)", 0),  # an interval over 2 seeds is no more drawn than written
+    (3, "A (mean of 3 seeds, 95% band)", 1),
+    (5, "A (mean of 5 seeds, 95% band)", 1),
+])
+def test_learning_curves_draw_a_band_only_from_the_seeds_a_metrics_interval_needs(n_seeds, label, bands):
+    from matplotlib.collections import PolyCollection
+
+    from peg_utils import repro
+    from peg_utils.plotting import learning_curves
+
+    assert repro.MIN_SEEDS == 3
+    rates = np.linspace(0.2, 0.8, 4 * n_seeds).reshape(n_seeds, 4)
+    ax = learning_curves({"A": (np.array([1, 2, 3, 4]) * 100_000, rates)})
+    try:
+        assert [t.get_text() for t in ax.get_legend().get_texts()] == [label]
+        assert sum(isinstance(c, PolyCollection) for c in ax.collections) == bands
+        assert len(ax.lines) == 1 + n_seeds  # the mean and every seed
+    finally:
+        plt.close(ax.figure)
