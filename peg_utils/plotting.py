@@ -335,11 +335,10 @@ def learning_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], ax=None, t
                     colors: dict[str, str] | None = None, ylabel: str = "success rate",
                     linestyles: dict[str, str] | None = None):
     """Success vs training steps: per label, the mean over seeds (line), its 95% t-interval over seeds
-    (band, clipped to [0, 1]; only from `repro.MIN_SEEDS` seeds, as for a metrics row) and each seed (thin
+    (band, clipped to [0, 1]; only from `stats.MIN_SEEDS` seeds, as for a metrics row) and each seed (thin
     line). ``curves[label] = (steps (P,), rates (seeds, P))``; ``colors`` / ``linestyles`` map a label to its
     colour (the method's) and line style (e.g. the algorithm's)."""
-    from .repro import MIN_SEEDS
-    from .stats import rate_interval
+    from .stats import MIN_SEEDS, rate_interval
 
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 3.5))

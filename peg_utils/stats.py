@@ -14,6 +14,10 @@ import warnings
 import numpy as np
 from scipy import stats
 
+#: The fewest training seeds whose mean gets a 95% interval over seeds: in a full-budget metrics row beside the
+#: paper's number (fewer: the row is written as missing, its per-seed values kept) and as a band in a figure.
+MIN_SEEDS = 3
+
 RATE_RANGE = (0.0, 1.0)
 DIFFERENCE_RANGE = (-1.0, 1.0)
 LEVEL = 0.95

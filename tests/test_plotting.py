@@ -266,10 +266,10 @@ def test_random_graphs_with_long_names_fit(seed):
 def test_learning_curves_draw_a_band_only_from_the_seeds_a_metrics_interval_needs(n_seeds, label, bands):
     from matplotlib.collections import PolyCollection
 
-    from peg_utils import repro
     from peg_utils.plotting import learning_curves
+    from peg_utils.stats import MIN_SEEDS
 
-    assert repro.MIN_SEEDS == 3
+    assert MIN_SEEDS == 3
     rates = np.linspace(0.2, 0.8, 4 * n_seeds).reshape(n_seeds, 4)
     ax = learning_curves({"A": (np.array([1, 2, 3, 4]) * 100_000, rates)})
     try:

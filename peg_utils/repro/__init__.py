@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io import BUDGETS, ROOT, atomic_write, budget, select_config
+from ..stats import MIN_SEEDS
 
 #: Set to 1 to let a full-budget run stamp results from a tree with uncommitted changes.
 ALLOW_DIRTY_VARIABLE = "PEG_ALLOW_DIRTY"
@@ -123,9 +124,6 @@ def save_figure(fig, name: str, dpi: int = FIGURE_DPI) -> Path:
 
 ROW_KEYS = {"key", "label", "paper", "reproduced", "unit"}
 
-#: The fewest training seeds whose mean and 95% interval over seeds a full-budget row reports beside the paper's
-#: number; with fewer the row is written as missing (null), its per-seed values kept.
-MIN_SEEDS = 3
 
 
 def _check_seeds(row: dict, budget_name: str) -> None:

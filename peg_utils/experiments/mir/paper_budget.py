@@ -17,8 +17,8 @@ import argparse
 
 import pandas as pd
 
-from peg_utils.repro import MIN_SEEDS
 from peg_utils.repro.summary import verdict
+from peg_utils.stats import MIN_SEEDS
 
 from . import budgets
 from . import experiment as me
