@@ -349,12 +349,12 @@ def learning_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], ax=None, t
         color = (colors or {}).get(name)
         per_step = [rate_interval(col) for col in rates.T]
         mean = np.array([m for m, _ in per_step])
-        n = len(rates)
-        label = (f"{name} (1 seed)" if n == 1 else f"{name} (mean of {n} seeds, 95% band)" if n >= MIN_SEEDS
+        n, band = len(rates), len(rates) >= MIN_SEEDS
+        label = (f"{name} (1 seed)" if n == 1 else f"{name} (mean of {n} seeds, 95% band)" if band
                  else f"{name} (mean of {n} seeds; no band below {MIN_SEEDS})")
         (line,) = ax.plot(steps, mean, marker="o", ms=3, lw=1.8, color=color, ls=(linestyles or {}).get(name, "-"),
                           label=label)
-        if n >= MIN_SEEDS:
+        if band:
             ax.fill_between(steps, [ci[0] for _, ci in per_step], [ci[1] for _, ci in per_step],
                             color=line.get_color(), alpha=0.2, lw=0)
         for seed_rates in rates:

@@ -125,7 +125,6 @@ def save_figure(fig, name: str, dpi: int = FIGURE_DPI) -> Path:
 ROW_KEYS = {"key", "label", "paper", "reproduced", "unit"}
 
 
-
 def _check_seeds(row: dict, budget_name: str) -> None:
     """Outside the fast budget (CI's smoke test, one or two seeds by design), a value over training seeds (a row
     with ``n_seeds``) beside the paper's number needs its 95% interval, and an interval over seeds (``ci_over:

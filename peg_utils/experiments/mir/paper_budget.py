@@ -69,9 +69,9 @@ def table(longer: list[AgentRun], summary: pd.DataFrame, cfg: me.Config) -> pd.D
 
 def difference(longer_table: pd.DataFrame, algo: str = "PPO") -> dict | None:
     """``algo``'s PeGLearn minus expert at the paper's budget (`report.difference`: Welch 95% interval over
-    seeds), beside the paper's; None unless both agents have at least `MIN_SEEDS` seeds."""
+    seeds), beside the paper's; None unless `table` gave both agents a value (at least `MIN_SEEDS` seeds)."""
     agents = [f"{algo}_{kind}" for kind in ("peglearn", "expert")]
-    if not set(agents) <= set(longer_table.index) or (longer_table.loc[agents, "n_seeds"] < MIN_SEEDS).any():
+    if not set(agents) <= set(longer_table.index) or longer_table.loc[agents, "success"].isna().any():
         return None
     comp = mr.comparisons(longer_table, algos=(algo,)).loc[algo]
     return {"ours": float(comp.ours_diff), "ci95": [float(comp.ci_lo), float(comp.ci_hi)],
@@ -132,7 +132,7 @@ def text(longer_table: pd.DataFrame, diffs: dict, planned_seeds: int) -> str:
     lines = []
     for agent, row in longer_table.iterrows():
         state = "has plateaued" if row.plateaued else "is still rising"
-        if row.n_seeds >= MIN_SEEDS:
+        if pd.notna(row.success):  # `table` gives a value from `MIN_SEEDS` seeds
             said = verdict(mr.PAPER[agent], row.success, ci95=[row.ci_lo, row.ci_hi], unit="fraction",
                            half_width=float(row.half_width))
             value = f"{row.success:.2f} [{row.ci_lo:.2f}, {row.ci_hi:.2f}] over"
@@ -173,7 +173,7 @@ def rows(longer_table: pd.DataFrame, diffs: dict, cfg: me.Config, agents=ALL_AGE
                         "note": f"no run recorded yet ({_command(algo)})"})
             continue
         row = longer_table.loc[agent]
-        enough = row.n_seeds >= MIN_SEEDS
+        enough = pd.notna(row.success)  # `table` gives a value from `MIN_SEEDS` seeds
         label = f"{_label(agent, int(row.steps))}: success, " + (
             f"mean over {int(row.n_seeds)} seeds (95% t-interval over seeds)" if enough
             else f"{int(row.n_seeds)} of {cfg.seeds} seeds recorded (no value before {MIN_SEEDS})")
