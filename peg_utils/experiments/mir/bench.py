@@ -50,6 +50,17 @@ def measure(steps: int = 20_000, seed: int = 0) -> dict:
             "steps_per_s": steps / wall, "cpu_steps_per_s": steps / cpu}
 
 
+def measure_best(steps: int = 20_000, repeats: int = 3) -> dict:
+    """`measure` ``repeats`` times (seeds 0, 1, ...) and keep the fastest repeat, as `timeit` advises: on a
+    shared machine a slower repeat also timed its neighbours. Every repeat's own result is under
+    ``"repeats"``."""
+    if int(repeats) != repeats or repeats < 1:
+        raise ValueError(f"repeats must be an integer >= 1, got {repeats}")
+    runs = [measure(steps, seed=k) for k in range(int(repeats))]
+    best = max(runs, key=lambda run: run["steps_per_s"])
+    return {**best, "repeats": runs}
+
+
 #: Per-job training speed targets (env steps/s, both cores busy).
 TRAINING_TARGETS = {"PPO": 4_000, "TD3": 1_000}
 
@@ -174,14 +185,11 @@ def main(argv=None) -> float:
         parser.error(f"--repeats must be >= 1, got {args.repeats}")
     if args.steps < 1:
         parser.error(f"--steps must be >= 1, got {args.steps}")
-    runs = []
-    for k in range(args.repeats):
-        run = measure(args.steps, seed=k)
-        runs.append(run)
-        print(f"  repeat {k + 1}: {run['steps']} steps, {run['episodes']} episodes, {run['wall_s']:.2f} s "
-              f"wall -> {run['steps_per_s']:,.0f} steps/s ({run['cpu_steps_per_s']:,.0f} per CPU-second)",
-              flush=True)
-    best = max(run["steps_per_s"] for run in runs)
+    run = measure_best(args.steps, args.repeats)
+    for k, rep in enumerate(run["repeats"]):
+        print(f"  repeat {k + 1}: {rep['steps']} steps, {rep['episodes']} episodes, {rep['wall_s']:.2f} s "
+              f"wall -> {rep['steps_per_s']:,.0f} steps/s ({rep['cpu_steps_per_s']:,.0f} per CPU-second)")
+    best = run["steps_per_s"]
     load, cpus = os.getloadavg()[0], os.cpu_count()
     print(f"MirNavEnv: {best:,.0f} env steps/s on one core (target >= 10,000: "
           f"{'met' if best >= 10_000 else 'NOT met'}); 1-min load average {load:.1f} on {cpus} CPUs"

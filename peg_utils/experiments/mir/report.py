@@ -254,8 +254,9 @@ def improvement_probability(summary: pd.DataFrame, seed: int = 0) -> pd.DataFram
 
 def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.DataFrame, runs_table: pd.DataFrame,
                  cfg, demo_success, collisions_rated_safe: int, n_collisions: int,
-                 env_steps_per_s: float, reward_seconds_alone: float) -> list[dict]:
+                 env_bench: dict, reward_seconds_alone: float) -> list[dict]:
     """Notebook 03's rows of metrics.json, the paper's numbers from `peg_utils.paper`.
+    ``env_bench``: `bench.measure_best`'s result (the fastest repeat, and every repeat).
     ``reward_seconds_alone``: the reward inference timed in the notebook itself, with no runs beside it
     (the runs' own times share the cores with another run and are only quoted)."""
     def success_row(key, agent, steps):
@@ -295,8 +296,11 @@ def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.Data
               "label": f"collision demonstrations with phi_s >= 0 (of {n_collisions}; phi_s is defined on the env's "
                        "collision test, so 0 by construction)",
               "paper": 0, "reproduced": collisions_rated_safe, "unit": "demos", "kind": "setup"},
-             {"key": "mir_env_steps_per_s", "label": "MirNavEnv env steps/s, one core, random actions", "paper": None,
-              "reproduced": round(env_steps_per_s), "unit": "steps/s"},
+             {"key": "mir_env_steps_per_s",
+              "label": f"MirNavEnv env steps/s, one core, random actions (fastest of {len(env_bench['repeats'])} "
+                       f"repeats of {env_bench['steps']:,} steps)", "paper": None,
+              "reproduced": round(env_bench["steps_per_s"]), "unit": "steps/s",
+              "repeats_steps_per_s": [round(rep["steps_per_s"]) for rep in env_bench["repeats"]]},
              {"key": "mir_ppo_train_steps_per_s", "label": "PPO training env steps/s per run, both cores busy "
               "(learning-curve evaluations left out; mean over runs)", "paper": None,
               "reproduced": round(float(speed["PPO"])), "unit": "steps/s"},

@@ -86,4 +86,4 @@ def test_changing_a_recorded_field_changes_the_run(field, monkeypatch, scored):
 
 def test_bench_steps_sizes_the_notebooks_speed_benchmark():
     cells = json.loads((ROOT / "notebooks" / "03_mir_navigation.ipynb").read_text())["cells"]
-    assert any("measure(CFG.bench_steps" in "".join(c["source"]) for c in cells if c["cell_type"] == "code")
+    assert any("measure_best(CFG.bench_steps)" in "".join(c["source"]) for c in cells if c["cell_type"] == "code")

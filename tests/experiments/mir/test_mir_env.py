@@ -463,6 +463,16 @@ def test_bench_measure_reports_rates():
         bench_mir.measure(steps=0)
 
 
+def test_bench_measure_best_keeps_the_fastest_repeat_and_every_repeat():
+    best = bench_mir.measure_best(steps=200, repeats=3)
+    rates = [rep["steps_per_s"] for rep in best["repeats"]]
+    assert len(rates) == 3 and best["steps_per_s"] == max(rates)
+    seeded = [bench_mir.measure(200, seed=k)["episodes"] for k in range(3)]
+    assert [rep["episodes"] for rep in best["repeats"]] == seeded
+    with pytest.raises(ValueError, match="repeats"):
+        bench_mir.measure_best(steps=200, repeats=0)
+
+
 def test_bench_main_prints_and_returns_the_rate(capsys):
     rate = bench_mir.main(["--steps", "200", "--repeats", "1"])
     out = capsys.readouterr().out
