@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
 import pandas as pd
 
-from peg_utils.repro.summary import verdict
+from peg_utils.repro.summary import BAD, GOOD, verdict
 from peg_utils.stats import MIN_SEEDS
 
 from . import budgets
@@ -50,7 +51,8 @@ def recorded(cache, cfg: me.Config | None = None, agents=ALL_AGENTS) -> list[Age
 
 def table(longer: list[AgentRun], summary: pd.DataFrame, cfg: me.Config) -> pd.DataFrame:
     """Per agent with paper-budget runs: their success over seeds (95% t-interval over seeds), the
-    budget rule on their mean curve, and the same agent's success at ``cfg``'s budget (``summary``)."""
+    budget rule on their mean curve, the same agent's success at ``cfg``'s budget (``summary``) and its runs'
+    mean training seconds."""
     if not longer:
         return pd.DataFrame()
     here = mruns.success_summary(longer)
@@ -63,7 +65,8 @@ def table(longer: list[AgentRun], summary: pd.DataFrame, cfg: me.Config) -> pd.D
                         for name in ("success", "ci_lo", "ci_hi", "half_width")},
                      "per_seed": s.per_seed, "rise_last_30pct": rule.loc[agent, "rise_last_30pct"],
                      "plateaued": bool(rule.loc[agent, "plateaued"]), "success_budget": round(float(now.success), 3),
-                     "steps_budget": _planned_steps(cfg, agent.split("_")[0])})
+                     "steps_budget": _planned_steps(cfg, agent.split("_")[0]),
+                     "train_s": round(float(np.mean([r.train_seconds for r in longer if r.agent == agent])), 1)})
     return pd.DataFrame(rows).set_index("agent")
 
 
@@ -76,6 +79,12 @@ def difference(longer_table: pd.DataFrame, algo: str = "PPO") -> dict | None:
     comp = mr.comparisons(longer_table, algos=(algo,)).loc[algo]
     return {"ours": float(comp.ours_diff), "ci95": [float(comp.ci_lo), float(comp.ci_hi)],
             "paper": float(comp.paper_diff)}
+
+
+def _cost(longer_table: pd.DataFrame, algo: str) -> dict:
+    """`report.seeds_to_decide` for ``algo``'s paper-budget difference, a run costing its arm's mean here."""
+    peglearn, expert = (longer_table.loc[f"{algo}_{kind}"] for kind in ("peglearn", "expert"))
+    return mr.seeds_to_decide(peglearn.per_seed, expert.per_seed, peglearn.train_s + expert.train_s)
 
 
 def differences(longer_table: pd.DataFrame) -> dict:
@@ -149,9 +158,10 @@ def text(longer_table: pd.DataFrame, diffs: dict, planned_seeds: int) -> str:
         if diff is not None:
             lo, hi = diff["ci95"]
             said = verdict(diff["paper"], diff["ours"], ci95=[lo, hi], unit="fraction")
+            undecided = "" if said in GOOD | BAD else " " + mr.cost_text(_cost(longer_table, algo), "at 3e6 steps")
             lines.append(f"- **{algo}, PeGLearn minus expert at the paper's budget**: {diff['ours']:+.2f} [{lo:+.2f}, "
                          f"{hi:+.2f}] (Welch 95% interval over seeds) against the paper's {diff['paper']:+.2f}, "
-                         f"which is {mr.READING[said]}.")
+                         f"which is {mr.READING[said]}.{undecided}")
     return "\n".join(lines)
 
 

@@ -9,7 +9,7 @@ from scipy import stats
 
 from peg_utils import paper
 from peg_utils.plotting import METHOD_COLORS
-from peg_utils.repro.summary import verdict
+from peg_utils.repro.summary import BAD, GOOD, RATE_HALF_WIDTH, verdict
 from peg_utils.stats import welch_difference
 
 #: The paper's success rates and its demonstrations' (`peg_utils.paper`, Sec. 4.2).
@@ -162,9 +162,10 @@ def improvement_over_demos(summary: pd.DataFrame, demo_success: float) -> pd.Dat
     return pd.DataFrame(rows).set_index("key")
 
 
-#: The half-width (fraction) a PeGLearn-minus-expert interval must reach to decide its claim: the
-#: verdict rule's "informative" bound (`peg_utils.repro.summary`), our target.
-DECISIVE_HALF_WIDTH = 0.10
+#: The half-width a PeGLearn-minus-expert interval must reach to decide its claim: the verdict rule's own
+#: bound for an informative interval of a difference of rates (`peg_utils.repro.summary`), so that "decided"
+#: and the row's verdict are one rule.
+DECISIVE_HALF_WIDTH = RATE_HALF_WIDTH
 
 
 def outcomes(runs_table: pd.DataFrame) -> pd.DataFrame:
@@ -215,22 +216,29 @@ def loitering_text(table: pd.DataFrame, gamma: float) -> str:
     return "\n".join(lines)
 
 
-def decisive_seeds(summary: pd.DataFrame, runs_table: pd.DataFrame, half_width: float = DECISIVE_HALF_WIDTH,
-                   workers: int = 2) -> pd.DataFrame:
-    """Per algorithm: seeds per arm that would bring the PeGLearn-minus-expert Welch interval to
-    ``half_width`` if the seeds spread as they do here (`stats.seeds_for_half_width`), and what they
-    cost: CPU-hours (mean training seconds per run of each arm here) and hours on ``workers`` cores."""
+def seeds_to_decide(a, b, seconds_per_pair: float, workers: int = 2) -> dict:
+    """Seeds per arm that would bring the Welch interval of mean(a) - mean(b) to `DECISIVE_HALF_WIDTH` if the
+    seeds spread as they do here (`stats.seeds_for_half_width`; None when neither arm varies), and what the
+    seeds beyond today's cost at ``seconds_per_pair`` (one run of each arm): CPU-hours, hours on ``workers``
+    cores."""
     from peg_utils.stats import seeds_for_half_width
 
+    n = seeds_for_half_width(a, b, DECISIVE_HALF_WIDTH)
+    more = None if n is None else max(int(n) - len(a), 0)
+    hours = None if n is None else more * seconds_per_pair / 3600
+    return {"seeds_now": len(a), "seeds_needed": None if n is None else int(n), "more_seeds": more,
+            "cpu_hours": None if n is None else round(hours, 1),
+            "hours_on_cores": None if n is None else round(hours / workers, 1),
+            "arms_constant": n is None, "level": float(np.mean(a))}
+
+
+def decisive_seeds(summary: pd.DataFrame, runs_table: pd.DataFrame, workers: int = 2) -> pd.DataFrame:
+    """`seeds_to_decide` per algorithm, each run costing the mean training seconds of its arm here."""
     rows = []
     for algo in ("PPO", "TD3"):
-        a, b = summary.loc[f"{algo}_peglearn", "per_seed"], summary.loc[f"{algo}_expert", "per_seed"]
-        n = seeds_for_half_width(a, b, half_width)
         seconds = runs_table[runs_table.algo == algo].groupby("reward").train_s.mean().sum()  # one run of each arm
-        rows.append({"algo": algo, "seeds_now": int(len(a)), "seeds_needed": None if n is None else int(n),
-                     "cpu_hours": None if n is None else round(n * seconds / 3600, 1),
-                     "hours_on_cores": None if n is None else round(n * seconds / 3600 / workers, 1),
-                     "arms_constant": n is None, "level": float(np.mean(a))})
+        rows.append({"algo": algo, **seeds_to_decide(summary.loc[f"{algo}_peglearn", "per_seed"],
+                                                     summary.loc[f"{algo}_expert", "per_seed"], seconds, workers)})
     return pd.DataFrame(rows).set_index("algo")
 
 
@@ -316,26 +324,35 @@ def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.Data
     return rows
 
 
+def decided_text(algo: str, cost, said: str, ci95, where: str) -> str:
+    """One generated line: is ``algo``'s PeGLearn-minus-expert interval ``ci95`` (its row verdict ``said``)
+    decided, and if not, the seeds and hours (`seeds_to_decide`'s ``cost``, runs ``where``) that would decide it."""
+    if cost["arms_constant"]:
+        return (f"- **{algo}**: every seed of both arms succeeded in the same fraction {cost['level']:.2f} of the "
+                f"test layouts, so there is no interval and more seeds would say nothing new: the agents must train "
+                f"further (see the budget rule) before the claim can be tested.")
+    lo, hi = ci95
+    if said in GOOD | BAD:
+        return (f"- **{algo}**: the interval [{lo:+.2f}, {hi:+.2f}] with {int(cost['seeds_now'])} seeds per arm "
+                f"decides the claim ({said}).")
+    return (f"- **{algo}**: the interval [{lo:+.2f}, {hi:+.2f}] (half-width {(hi - lo) / 2:.2f}) with "
+            f"{int(cost['seeds_now'])} seeds per arm is too wide to tell. {cost_text(cost, where)}")
+
+
+def cost_text(cost, where: str) -> str:
+    """What `seeds_to_decide`'s ``cost`` says an undecided interval needs, for runs ``where``."""
+    return (f"At the spread seen here about {int(cost['seeds_needed'])} seeds per arm ({int(cost['more_seeds'])} "
+            f"more) would bring it to +-{DECISIVE_HALF_WIDTH}, the verdict rule's bound: about "
+            f"{cost['cpu_hours']:g} CPU-hours {where} ({cost['hours_on_cores']:g} h on 2 cores).")
+
+
 def decisive_text(decisive: pd.DataFrame, comp: pd.DataFrame) -> str:
-    """Per algorithm, generated: whether the PeGLearn-minus-expert interval is narrow enough to decide
-    (`DECISIVE_HALF_WIDTH`), and if not, the seeds and hours that would make it so."""
+    """Per algorithm, generated: whether its PeGLearn-minus-expert row is decided (`decided_text`)."""
     lines = []
-    for algo, row in decisive.iterrows():
+    for algo, cost in decisive.iterrows():
         c = comp.loc[algo]
-        half = (c.ci_hi - c.ci_lo) / 2
-        if row.arms_constant:
-            lines.append(f"- **{algo}**: every seed of both arms succeeded in the same fraction {row.level:.2f} of the "
-                         f"test layouts, so there is no interval and more seeds would say nothing new: the agents "
-                         f"must train further (see the budget rule) before the claim can be tested.")
-        elif half <= DECISIVE_HALF_WIDTH:
-            lines.append(f"- **{algo}**: the interval [{c.ci_lo:+.2f}, {c.ci_hi:+.2f}] is within "
-                         f"+-{DECISIVE_HALF_WIDTH} "
-                         f"of its centre with {int(row.seeds_now)} seeds per arm: decided.")
-        else:
-            lines.append(f"- **{algo}**: half-width {half:.2f} with {int(row.seeds_now)} seeds per arm; at the spread "
-                         f"seen here about {int(row.seeds_needed)} seeds per arm would bring it to "
-                         f"+-{DECISIVE_HALF_WIDTH}, about "
-                         f"{row.cpu_hours:g} CPU-hours at this budget ({row.hours_on_cores:g} h on 2 cores).")
+        said = verdict(c.paper_diff, c.ours_diff, ci95=[c.ci_lo, c.ci_hi], unit="fraction")
+        lines.append(decided_text(algo, cost, said, [c.ci_lo, c.ci_hi], "at this budget"))
     return "\n".join(lines)
 
 

@@ -108,6 +108,34 @@ def test_arms_that_never_vary_get_no_interval_and_no_seed_count():
     assert "train further" in mr.decisive_text(decisive, comp)
 
 
+def test_decided_means_the_rows_verdict_decides_and_an_undecided_row_is_costed_to_the_verdict_rules_bound():
+    """One rule: an interval of half-width 0.15 around the paper's difference is decided (its row verdict is
+    consistent), a wide one beside the paper's value is costed in seeds and hours up to the verdict rule's
+    half-width, and a wide one that excludes the paper's value is decided too (differs)."""
+    from peg_utils.repro.summary import RATE_HALF_WIDTH
+    from peg_utils.stats import welch_difference
+
+    ppo = ([0.8, 0.95, 0.7, 0.9, 0.7], [0.8, 0.9, 0.7, 0.85, 0.75])       # PeGLearn, expert: half-width 0.15
+    td3 = ([0.9, 0.4, 0.8, 0.3, 0.95], [0.9, 0.1, 0.5, 0.8, 0.2])         # half-width 0.48
+    summary = pd.DataFrame({"per_seed": [ppo[1], ppo[0], td3[1], td3[0]]},
+                           index=["PPO_expert", "PPO_peglearn", "TD3_expert", "TD3_peglearn"])
+    comp = mr.comparisons(summary)
+    runs = pd.DataFrame({"algo": ["PPO", "PPO", "TD3", "TD3"], "reward": ["expert", "peglearn"] * 2,
+                         "train_s": [1800.0, 1800.0, 3600.0, 7200.0]})
+    decisive = mr.decisive_seeds(summary, runs)
+    assert mr.DECISIVE_HALF_WIDTH == RATE_HALF_WIDTH
+    lines = mr.decisive_text(decisive, comp).splitlines()
+    assert 0.1 < (comp.loc["PPO", "ci_hi"] - comp.loc["PPO", "ci_lo"]) / 2 <= RATE_HALF_WIDTH
+    assert lines[0].endswith("decides the claim (consistent).")
+    need = int(decisive.loc["TD3", "seeds_needed"])
+    _, ci = welch_difference(td3[0] * 5, td3[1] * 5)                       # 25 seeds spread alike: narrower
+    assert 5 < need < 25 and (ci[1] - ci[0]) / 2 < RATE_HALF_WIDTH
+    assert f"about {need} seeds per arm ({need - 5} more)" in lines[1] and "too wide to tell" in lines[1]
+    assert f"about {round((need - 5) * 3, 1):g} CPU-hours at this budget" in lines[1]   # 1 h + 2 h per pair
+    far = comp.assign(paper_diff=[-0.02, -0.9])                             # the paper outside the wide interval
+    assert mr.decisive_text(decisive, far).splitlines()[1].endswith("decides the claim (differs).")
+
+
 def test_moved_text_blames_budget_or_settings_only_for_an_expert_agent_that_moved():
     moved = pd.DataFrame({"before (1 seed)": [0.72, 0.75, 0.91], "before steps": [800_000, 300_000, 300_000],
                           "now (mean)": [0.758, 0.02, 0.194],

@@ -160,3 +160,28 @@ def test_fewer_than_min_seeds_give_no_value_no_interval_and_no_verdict(folder, s
     assert all(r["reproduced"] is None and "ci95" not in r and len(r["per_seed"]) == seeds for r in rows)
     assert all(r["label"].endswith(f"success, {seeds} of 5 seeds recorded (no value before 3)") for r in rows)
     assert {verdict(r["paper"], r["reproduced"], ci95=r.get("ci95"), unit=r["unit"]) for r in rows} == {MISSING}
+
+
+def test_an_undecided_paper_budget_difference_says_the_seeds_and_cpu_hours_that_would_decide_it(tmp_path, folder):
+    """Seeds that spread widely leave the difference inconclusive: its line adds the seeds per arm that would
+    bring the interval to the verdict rule's bound and what they cost at the runs' own training time; the
+    fixture's narrow difference (consistent) adds nothing."""
+    from peg_utils.repro.summary import RATE_HALF_WIDTH
+
+    rates, wide = {"expert": [0.9, 0.4, 0.8], "peglearn": [0.5, 0.95, 0.6]}, tmp_path / "wide"
+    wide.mkdir()
+    for item in plan(PAPER_CFG, pb.AGENTS):
+        _, kind, seed, _ = item
+        if seed < 3:
+            _write(wide, f"{kind}{seed}", item, rates[kind][seed], _curve([0.8] * 10), train_seconds=5400.0)
+    summary = pd.DataFrame({"success": [0.84, 0.84]}, index=["PPO_expert", "PPO_peglearn"])
+    table = pb.table(pb.recorded(wide, agents=pb.AGENTS), summary, budgets.config("full"))
+    assert table.loc["PPO_expert", "train_s"] == pytest.approx(5400.0)
+    line = pb.text(table, pb.differences(table), 5).splitlines()[2]
+    cost = pb._cost(table, "PPO")
+    more = cost["seeds_needed"] - 3
+    assert "inconclusive" in line and more > 0 and f"+-{RATE_HALF_WIDTH}, the verdict rule's bound" in line
+    assert f"({more} more)" in line and f"about {round(more * 3.0, 1):g} CPU-hours at 3e6 steps" in line  # 1.5 h x 2
+    path, _ = folder
+    narrow = pb.table(pb.recorded(path, agents=pb.AGENTS), summary, budgets.config("full"))
+    assert "CPU-hours" not in pb.text(narrow, pb.differences(narrow), 5)
