@@ -262,11 +262,11 @@ def improvement_probability(summary: pd.DataFrame, seed: int = 0) -> pd.DataFram
 
 def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.DataFrame, runs_table: pd.DataFrame,
                  cfg, demo_success, collisions_rated_safe: int, n_collisions: int,
-                 env_bench: dict, reward_seconds_alone: float) -> list[dict]:
+                 env_bench: dict, fitted) -> list[dict]:
     """Notebook 03's rows of metrics.json, the paper's numbers from `peg_utils.paper`.
     ``env_bench``: `bench.measure_best`'s result (the fastest repeat, and every repeat).
-    ``reward_seconds_alone``: the reward inference timed in the notebook itself, with no runs beside it
-    (the runs' own times share the cores with another run and are only quoted)."""
+    ``fitted``: the reward inference (`agents.fit_reward`'s LfD-STL result) timed in the notebook itself, with no
+    runs beside it (the runs' own times share the cores with another run and are only quoted)."""
     def success_row(key, agent, steps):
         s = summary.loc[agent]
         return {"key": key, "label": f"{LABELS[agent]} ({steps:,} steps): success, mean over {int(s.n_seeds)} seeds "
@@ -319,7 +319,8 @@ def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.Data
               "label": f"PeGLearn reward inference (scores + MLP), CPU, seed 0, timed in the notebook with nothing "
                        f"else running (inside the {len(during_runs)} runs, sharing the 2 cores: "
                        f"{during_runs.min():.1f}-{during_runs.max():.1f} s; paper: < {REWARD_SECONDS:g} s)",
-              "paper": REWARD_SECONDS, "reproduced": round(float(reward_seconds_alone), 1), "unit": "s",
+              "paper": REWARD_SECONDS, "reproduced": round(float(fitted.seconds), 1), "unit": "s",
+              "mlp_s": round(float(fitted.reward.train_seconds), 1), "mlp_epochs": int(fitted.reward.epochs),
               "bound": "upper", "during_runs_s": [round(float(v), 1) for v in during_runs]}]
     return rows
 
