@@ -78,7 +78,7 @@ def difference(longer_table: pd.DataFrame, algo: str = "PPO") -> dict | None:
         return None
     comp = mr.comparisons(longer_table, algos=(algo,)).loc[algo]
     return {"ours": float(comp.ours_diff), "ci95": [float(comp.ci_lo), float(comp.ci_hi)],
-            "paper": float(comp.paper_diff)}
+            "paper": float(comp.paper_diff), "verdict": comp.verdict, "no_interval": bool(comp.no_interval)}
 
 
 def _cost(longer_table: pd.DataFrame, algo: str) -> dict:
@@ -155,9 +155,12 @@ def text(longer_table: pd.DataFrame, diffs: dict, planned_seeds: int) -> str:
                      f"{row.steps_budget:,} steps). The last 30% of training changed its mean curve by "
                      f"{row.rise_last_30pct:+.2f}, so it {state} (rule: change < {mr.PLATEAU_TOL}). {reading}")
     for algo, diff in diffs.items():
-        if diff is not None:
+        if diff is not None and diff["no_interval"]:
+            lines.append(f"- **{algo}, PeGLearn minus expert at the paper's budget**: {diff['ours']:+.2f}: every seed "
+                         f"of both arms alike, so no interval and no verdict (the paper: {diff['paper']:+.2f}).")
+        elif diff is not None:
             lo, hi = diff["ci95"]
-            said = verdict(diff["paper"], diff["ours"], ci95=[lo, hi], unit="fraction")
+            said = diff["verdict"]
             undecided = "" if said in GOOD | BAD else " " + mr.cost_text(_cost(longer_table, algo), "at 3e6 steps")
             lines.append(f"- **{algo}, PeGLearn minus expert at the paper's budget**: {diff['ours']:+.2f} [{lo:+.2f}, "
                          f"{hi:+.2f}] (Welch 95% interval over seeds) against the paper's {diff['paper']:+.2f}, "
@@ -203,7 +206,8 @@ def rows(longer_table: pd.DataFrame, diffs: dict, cfg: me.Config, agents=ALL_AGE
                         "note": f"needs at least {MIN_SEEDS} recorded seeds of both rewards"})
             continue
         out.append({"key": key, "label": label, "paper": paper, "reproduced": diff["ours"], "unit": "fraction",
-                    "ci95": diff["ci95"], "ci_over": "seeds",
+                    **({"note": "every seed of both arms alike: no interval"} if diff["no_interval"] else
+                       {"ci95": diff["ci95"], "ci_over": "seeds"}),
                     "n_seeds": int(longer_table.loc[[f"{algo}_expert", f"{algo}_peglearn"], "n_seeds"].min())})
     return out
 

@@ -58,17 +58,19 @@ def difference(a, b) -> tuple[float, list[float]]:
 
 def comparisons(summary: pd.DataFrame, algos=("PPO", "TD3")) -> pd.DataFrame:
     """Per algorithm of ``algos``: PeGLearn minus expert success (ours, with its interval) beside the
-    paper's, and whether the paper's difference lies inside our interval."""
+    paper's, whether the paper's difference lies inside our interval, and the row verdict (computed here once,
+    as summary.md judges the metrics row: "no interval" when every seed of both arms is alike)."""
     rows = []
     for algo in algos:
         ours, ci = difference(summary.loc[f"{algo}_peglearn", "per_seed"], summary.loc[f"{algo}_expert", "per_seed"])
-        paper = PAPER[f"{algo}_peglearn"] - PAPER[f"{algo}_expert"]
+        paper = round(PAPER[f"{algo}_peglearn"] - PAPER[f"{algo}_expert"], 3)
         a = summary.loc[f"{algo}_peglearn", "per_seed"] + summary.loc[f"{algo}_expert", "per_seed"]
         constant = len(set(a)) == 1  # every seed of both arms alike: no interval can be formed
-        rows.append({"algo": algo, "paper_diff": round(paper, 3), "ours_diff": round(ours, 3),
-                     "ci_lo": round(ci[0], 3), "ci_hi": round(ci[1], 3),
+        ours, lo, hi = round(ours, 3), round(ci[0], 3), round(ci[1], 3)
+        rows.append({"algo": algo, "paper_diff": paper, "ours_diff": ours, "ci_lo": lo, "ci_hi": hi,
                      "paper_diff_inside_ours": None if constant else bool(ci[0] <= paper <= ci[1]),
-                     "no_interval": constant})
+                     "no_interval": constant,
+                     "verdict": verdict(paper, ours, ci95=None if constant else [lo, hi], unit="fraction")})
     return pd.DataFrame(rows).set_index("algo")
 
 
@@ -139,8 +141,7 @@ def results_text(summary: pd.DataFrame, comp: pd.DataFrame, budget: pd.DataFrame
             continue
         lines.append(f"- **{algo}: PeGLearn minus expert** {row.ours_diff:+.2f} [{row.ci_lo:+.2f}, {row.ci_hi:+.2f}] "
                      f"(Welch 95% interval over seeds) vs the paper's {row.paper_diff:+.2f}: the paper's difference is "
-                     f"{READING[verdict(row.paper_diff, row.ours_diff, ci95=[row.ci_lo, row.ci_hi], unit='fraction')]}."
-                     )
+                     f"{READING[row.verdict]}.")
     for agent, row in budget.iterrows():
         state = ("has plateaued" if row.plateaued else "is still rising")
         lines.append(f"- **Budget, {LABELS[agent]}**: mean success {row.success_at_half:.2f} at half of the "
@@ -352,8 +353,7 @@ def decisive_text(decisive: pd.DataFrame, comp: pd.DataFrame) -> str:
     lines = []
     for algo, cost in decisive.iterrows():
         c = comp.loc[algo]
-        said = verdict(c.paper_diff, c.ours_diff, ci95=[c.ci_lo, c.ci_hi], unit="fraction")
-        lines.append(decided_text(algo, cost, said, [c.ci_lo, c.ci_hi], "at this budget"))
+        lines.append(decided_text(algo, cost, c.verdict, [c.ci_lo, c.ci_hi], "at this budget"))
     return "\n".join(lines)
 
 

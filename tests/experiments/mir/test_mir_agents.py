@@ -97,6 +97,7 @@ def test_arms_that_never_vary_get_no_interval_and_no_seed_count():
                            index=["PPO_expert", "PPO_peglearn", "TD3_expert", "TD3_peglearn"])
     comp = mr.comparisons(summary)
     assert comp.loc["TD3", "no_interval"] and comp.loc["TD3", "paper_diff_inside_ours"] is None
+    assert comp.loc["TD3", "verdict"] == "no interval" and comp.loc["PPO", "verdict"] == "inconclusive"
     assert not comp.loc["PPO", "no_interval"]
     runs = pd.DataFrame({"algo": ["PPO", "PPO", "TD3", "TD3"], "reward": ["expert", "peglearn"] * 2,
                          "train_s": [100.0, 110.0, 400.0, 420.0]})
@@ -108,7 +109,8 @@ def test_arms_that_never_vary_get_no_interval_and_no_seed_count():
     assert "train further" in mr.decisive_text(decisive, comp)
 
 
-def test_decided_means_the_rows_verdict_decides_and_an_undecided_row_is_costed_to_the_verdict_rules_bound():
+def test_decided_means_the_rows_verdict_decides_and_an_undecided_row_is_costed_to_the_verdict_rules_bound(
+        monkeypatch):
     """One rule: an interval of half-width 0.15 around the paper's difference is decided (its row verdict is
     consistent), a wide one beside the paper's value is costed in seeds and hours up to the verdict rule's
     half-width, and a wide one that excludes the paper's value is decided too (differs)."""
@@ -132,7 +134,10 @@ def test_decided_means_the_rows_verdict_decides_and_an_undecided_row_is_costed_t
     assert 5 < need < 25 and (ci[1] - ci[0]) / 2 < RATE_HALF_WIDTH
     assert f"about {need} seeds per arm ({need - 5} more)" in lines[1] and "too wide to tell" in lines[1]
     assert f"about {round((need - 5) * 3, 1):g} CPU-hours at this budget" in lines[1]   # 1 h + 2 h per pair
-    far = comp.assign(paper_diff=[-0.02, -0.9])                             # the paper outside the wide interval
+    assert comp.verdict.tolist() == ["consistent", "inconclusive"]
+    monkeypatch.setitem(mr.PAPER, "TD3_peglearn", mr.PAPER["TD3_expert"] - 0.9)   # the paper outside the interval
+    far = mr.comparisons(summary)
+    assert far.loc["TD3", "verdict"] == "differs"
     assert mr.decisive_text(decisive, far).splitlines()[1].endswith("decides the claim (differs).")
 
 

@@ -185,3 +185,25 @@ def test_an_undecided_paper_budget_difference_says_the_seeds_and_cpu_hours_that_
     path, _ = folder
     narrow = pb.table(pb.recorded(path, agents=pb.AGENTS), summary, budgets.config("full"))
     assert "CPU-hours" not in pb.text(narrow, pb.differences(narrow), 5)
+
+
+def test_a_paper_budget_difference_whose_seeds_are_all_alike_has_no_interval_and_no_verdict(tmp_path):
+    """Every seed of both arms at 1.0 (as plateaued agents can end): the difference line and its metrics row
+    say there is no interval, and the summary's rule judges the row "no interval", as at notebook 03's budget."""
+    from peg_utils.repro.summary import verdict
+
+    alike = tmp_path / "alike"
+    alike.mkdir()
+    for item in plan(PAPER_CFG, pb.AGENTS):
+        _, kind, seed, _ = item
+        if seed < 3:
+            _write(alike, f"{kind}{seed}", item, 1.0, _curve([1.0] * 10), train_seconds=5400.0)
+    summary = pd.DataFrame({"success": [0.84, 0.84]}, index=["PPO_expert", "PPO_peglearn"])
+    table = pb.table(pb.recorded(alike, agents=pb.AGENTS), summary, budgets.config("full"))
+    diffs = pb.differences(table)
+    assert diffs["PPO"]["no_interval"] and diffs["PPO"]["verdict"] == "no interval"
+    line = pb.text(table, diffs, 5).splitlines()[2]
+    assert "no interval and no verdict" in line and "CPU-hours" not in line
+    row = pb.rows(table, diffs, PAPER_CFG, agents=pb.AGENTS)[2]
+    assert "ci95" not in row and verdict(row["paper"], row["reproduced"], ci95=row.get("ci95"),
+                                         unit=row["unit"]) == "no interval"
