@@ -333,11 +333,11 @@ def bar_chart(groups: Sequence[str], series: dict[str, Sequence[float]], ax=None
 
 def learning_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], ax=None, title: str | None = None,
                     colors: dict[str, str] | None = None, ylabel: str = "success rate",
-                    linestyles: dict[str, str] | None = None):
-    """Success vs training steps: per label, the mean over seeds (line), its 95% t-interval over seeds
+                    linestyles: dict[str, str] | None = None, labels: dict[str, str] | None = None):
+    """Success vs training steps: per curve, the mean over seeds (line), its 95% t-interval over seeds
     (band, clipped to [0, 1]; only from `stats.MIN_SEEDS` seeds, as for a metrics row) and each seed (thin
-    line). ``curves[label] = (steps (P,), rates (seeds, P))``; ``colors`` / ``linestyles`` map a label to its
-    colour (the method's) and line style (e.g. the algorithm's)."""
+    line). ``curves[key] = (steps (P,), rates (seeds, P))``; ``colors`` / ``linestyles`` map a key to its
+    colour (the method's) and line style (e.g. the algorithm's), ``labels`` to its legend name (default: the key)."""
     from .stats import MIN_SEEDS, rate_interval
 
     if ax is None:
@@ -350,8 +350,9 @@ def learning_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], ax=None, t
         per_step = [rate_interval(col) for col in rates.T]
         mean = np.array([m for m, _ in per_step])
         n, band = len(rates), len(rates) >= MIN_SEEDS
-        label = (f"{name} (1 seed)" if n == 1 else f"{name} (mean of {n} seeds, 95% band)" if band
-                 else f"{name} (mean of {n} seeds; no band below {MIN_SEEDS})")
+        shown = (labels or {}).get(name, name)
+        label = (f"{shown} (1 seed)" if n == 1 else f"{shown} (mean of {n} seeds, 95% band)" if band
+                 else f"{shown} (mean of {n} seeds; no band below {MIN_SEEDS})")
         (line,) = ax.plot(steps, mean, marker="o", ms=3, lw=1.8, color=color, ls=(linestyles or {}).get(name, "-"),
                           label=label)
         if band:

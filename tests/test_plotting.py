@@ -278,3 +278,21 @@ def test_learning_curves_draw_a_band_only_from_the_seeds_a_metrics_interval_need
         assert len(ax.lines) == 1 + n_seeds  # the mean and every seed
     finally:
         plt.close(ax.figure)
+
+
+def test_learning_curves_name_each_curve_by_its_label_and_colour_it_by_its_key():
+    """Curves keyed by agent, with ``labels`` for the legend: the legend shows the label, the colour and line
+    style come from the key's entries, and a key without a label keeps its own name."""
+    from matplotlib.colors import to_hex
+
+    from peg_utils.plotting import learning_curves
+
+    steps, rates = np.array([1, 2, 3]) * 100_000, np.full((3, 3), 0.5)
+    ax = learning_curves({"PPO_expert": (steps, rates), "other": (steps, rates)}, colors={"PPO_expert": "#ff0000"},
+                         linestyles={"PPO_expert": "--"}, labels={"PPO_expert": "PPO, expert reward"})
+    try:
+        assert [t.get_text() for t in ax.get_legend().get_texts()] == [
+            "PPO, expert reward (mean of 3 seeds, 95% band)", "other (mean of 3 seeds, 95% band)"]
+        assert to_hex(ax.lines[0].get_color()) == "#ff0000" and ax.lines[0].get_linestyle() == "--"
+    finally:
+        plt.close(ax.figure)

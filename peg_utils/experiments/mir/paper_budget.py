@@ -81,6 +81,13 @@ def difference(longer_table: pd.DataFrame, algo: str = "PPO") -> dict | None:
             "paper": float(comp.paper_diff), "verdict": comp.verdict, "no_interval": bool(comp.no_interval)}
 
 
+def improvement(longer_table: pd.DataFrame, seed: int = 0) -> pd.DataFrame:
+    """`report.improvement_probability` (P(PeGLearn > expert), IQMs, stratified-bootstrap intervals) at the
+    paper's budget, for every algorithm whose `difference` can be formed (an empty table before any)."""
+    algos = [a for a, d in differences(longer_table).items() if d is not None]
+    return mr.improvement_probability(longer_table, seed=seed, algos=algos) if algos else pd.DataFrame()
+
+
 def _cost(longer_table: pd.DataFrame, algo: str) -> dict:
     """`report.seeds_to_decide` for ``algo``'s paper-budget difference, a run costing its arm's mean here."""
     peglearn, expert = (longer_table.loc[f"{algo}_{kind}"] for kind in ("peglearn", "expert"))
@@ -105,8 +112,7 @@ def curves_figure(longer: list[AgentRun], algo: str, cfg: me.Config | None = Non
     cfg = cfg or budgets.config("paper")
     whose = "the paper's PPO budget" if algo == "TD3" else "the paper's budget"
     fig, ax = plt.subplots(figsize=(7.5, 3.8))
-    learning_curves({mr.LABELS[k]: v for k, v in mruns.curves(runs).items()}, ax=ax,
-                    colors={mr.LABELS[k]: c for k, c in mr.COLORS.items()},
+    learning_curves(mruns.curves(runs), ax=ax, colors=mr.COLORS, labels=mr.LABELS,
                     title=f"{algo} at {_planned_steps(cfg, algo):,} steps ({whose}): success on {cfg.curve_episodes} "
                           "fixed layouts")
     fig.tight_layout()

@@ -243,14 +243,14 @@ def decisive_seeds(summary: pd.DataFrame, runs_table: pd.DataFrame, workers: int
     return pd.DataFrame(rows).set_index("algo")
 
 
-def improvement_probability(summary: pd.DataFrame, seed: int = 0) -> pd.DataFrame:
-    """Per algorithm, beside the t-interval verdicts, what few-run deep-RL comparisons report: the
+def improvement_probability(summary: pd.DataFrame, seed: int = 0, algos=("PPO", "TD3")) -> pd.DataFrame:
+    """Per algorithm of ``algos``, beside the t-interval verdicts, what few-run deep-RL comparisons report: the
     probability that a PeGLearn run beats an expert run, and each arm's interquartile mean over seeds,
     each with a 95% stratified-bootstrap interval (seeds resampled within each arm)."""
     from peg_utils.stats import interquartile_mean, probability_of_improvement, stratified_bootstrap
 
     rows = []
-    for algo in ("PPO", "TD3"):
+    for algo in algos:
         a, b = summary.loc[f"{algo}_peglearn", "per_seed"], summary.loc[f"{algo}_expert", "per_seed"]
         p, p_ci = stratified_bootstrap(probability_of_improvement, [a, b], seed=seed)
         iqm_a, a_ci = stratified_bootstrap(interquartile_mean, [a], seed=seed)

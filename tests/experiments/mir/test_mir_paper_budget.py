@@ -207,3 +207,18 @@ def test_a_paper_budget_difference_whose_seeds_are_all_alike_has_no_interval_and
     row = pb.rows(table, diffs, PAPER_CFG, agents=pb.AGENTS)[2]
     assert "ci95" not in row and verdict(row["paper"], row["reproduced"], ci95=row.get("ci95"),
                                          unit=row["unit"]) == "no interval"
+
+
+def test_the_paper_budget_improvement_table_has_the_algorithms_with_a_difference_and_counts_the_pairs(folder):
+    """P(PeGLearn > expert) at the paper's budget is the share of (PeGLearn, expert) seed pairs PeGLearn wins, ties
+    half: PeGLearn 0.70/0.75/0.80 against expert 0.80 three times wins none and ties 3 of 9 pairs, 1/6. TD3, with one
+    seed of one arm, has no difference and no row; before any algorithm has one the table is empty."""
+    path, _ = folder
+    summary = pd.DataFrame({"success": [0.84, 0.84, 0.5]}, index=["PPO_expert", "PPO_peglearn", "TD3_expert"])
+    table = pb.table(pb.recorded(path), summary, budgets.config("full"))
+    imp = pb.improvement(table)
+    assert list(imp.index) == ["PPO"]
+    assert imp.loc["PPO", "P(PeGLearn > expert)"] == pytest.approx(1 / 6, abs=5e-4)
+    assert imp.loc["PPO", "IQM expert"] == pytest.approx(0.8) and imp.loc["PPO", "IQM PeGLearn"] == pytest.approx(0.75)
+    first = [r for r in pb.recorded(path) if r.seed < 2]
+    assert pb.improvement(pb.table(first, summary, budgets.config("full"))).empty
