@@ -225,6 +225,59 @@ def test_a_killed_run_loses_only_its_jobs_in_flight(tmp_path, monkeypatch):
     assert len(ran(log)) <= 8 + 1  # at most the one job that was in flight ran twice
 
 
+def pid_then_sleep(folder):
+    """A long job that names its worker: it writes ``<pid>.pid`` in ``folder``, then sleeps."""
+    import time
+
+    Path(folder, f"{os.getpid()}.pid").write_text("")
+    time.sleep(120)
+    return 0
+
+
+@pytest.mark.parametrize("cached", [True, False])
+def test_a_terminated_run_stops_its_workers_too(tmp_path, monkeypatch, cached):
+    """SIGTERM to the calling process (`kill PID`, a batch system's stop) inside `workers_end_with_the_run` ends
+    its joblib workers with it, rather than leaving them training for hours beside a restarted run (without it
+    they outlive the run: this test fails)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import psutil
+
+    monkeypatch.delenv(SCHEDULER_VARIABLE, raising=False)
+    here = Path(__file__).parent
+    cache = repr(str(tmp_path / "cache")) if cached else "None"
+    child = (f"import sys; sys.path.insert(0, {str(here)!r}); from test_runs import pid_then_sleep; "
+             f"from peg_utils.rl.runs import run_parallel\n"
+             f"from peg_utils.rl.terminate import workers_end_with_the_run\n"
+             f"with workers_end_with_the_run():\n"
+             f"    run_parallel(pid_then_sleep, [{str(tmp_path)!r}] * 2, n_jobs=2, progress=False, cache={cache})")
+    env = {k: v for k, v in os.environ.items() if k != SCHEDULER_VARIABLE}
+    proc = subprocess.Popen([sys.executable, "-c", child], env={**env, "PYTHONPATH": str(here.parents[1])})
+    deadline = time.time() + 60
+    while len(list(tmp_path.glob("*.pid"))) < 2 and time.time() < deadline:
+        time.sleep(0.1)
+    workers = [int(p.stem) for p in tmp_path.glob("*.pid")]
+    assert len(workers) == 2 and proc.poll() is None
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=30) != 0
+
+    def alive(pid):
+        try:
+            return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+        except psutil.NoSuchProcess:
+            return False
+
+    deadline = time.time() + 20
+    while any(alive(pid) for pid in workers) and time.time() < deadline:
+        time.sleep(0.2)
+    assert not [pid for pid in workers if alive(pid)], "the workers outlived the terminated run"
+    if cached:
+        assert not list((tmp_path / "cache").glob("*.json"))  # nothing finished, nothing recorded
+
+
 def test_the_code_hash_follows_the_imports():
     from peg_utils.rl.runs import code_hash, imported_modules
 

@@ -230,12 +230,14 @@ def main(argv=None) -> None:
 
     os.environ["PEG_BUDGET"] = "full"  # the records sit beside the full budget's runs, committed with them
     from peg_utils.rl.runs import run_parallel
+    from peg_utils.rl.terminate import workers_end_with_the_run
 
     cfg = budgets.config("paper")
     agents = ALGOS[args.algo]
     jobs = sorted(plan(cfg, agents), key=lambda j: (j[2], j[1]))  # expert and PeGLearn interleaved by seed
-    run_parallel(run_record, jobs, desc=f"{args.algo} at 3e6 steps", n_jobs=args.n_jobs,
-                 cache=repro.runs_cache("03_mir_navigation"), note={"commit": repro.stamp_commit()})
+    with workers_end_with_the_run():  # `kill PID` stops the training workers too, not only this process
+        run_parallel(run_record, jobs, desc=f"{args.algo} at 3e6 steps", n_jobs=args.n_jobs,
+                     cache=repro.runs_cache("03_mir_navigation"), note={"commit": repro.stamp_commit()})
     for run in mruns.recorded_runs(repro.runs_cache("03_mir_navigation"), cfg, agents):
         print(run.agent, run.seed, run.success.rate)
 

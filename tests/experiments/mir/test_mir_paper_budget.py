@@ -222,3 +222,21 @@ def test_the_paper_budget_improvement_table_has_the_algorithms_with_a_difference
     assert imp.loc["PPO", "IQM expert"] == pytest.approx(0.8) and imp.loc["PPO", "IQM PeGLearn"] == pytest.approx(0.75)
     first = [r for r in pb.recorded(path) if r.seed < 2]
     assert pb.improvement(pb.table(first, summary, budgets.config("full"))).empty
+
+
+def test_the_paper_budget_command_runs_its_jobs_where_sigterm_stops_the_workers_and_restores_the_handler_after(
+        monkeypatch):
+    """`kill PID` of the hours-long command must stop its training workers (`rl.terminate`): its jobs run under
+    the SIGTERM handler that does it, and the process's own handler is back once they are done."""
+    import signal
+
+    from peg_utils.rl import runs
+
+    monkeypatch.setenv("PEG_BUDGET", "fast")          # main sets it to full; restored after the test
+    seen = []
+    monkeypatch.setattr(runs, "run_parallel", lambda *a, **k: seen.append(signal.getsignal(signal.SIGTERM)) or [])
+    monkeypatch.setattr(pb.mruns, "recorded_runs", lambda *a, **k: [])
+    before = signal.getsignal(signal.SIGTERM)
+    pb.main(["--algo", "PPO"])
+    assert len(seen) == 1 and callable(seen[0]) and seen[0] is not before
+    assert signal.getsignal(signal.SIGTERM) is before
