@@ -50,7 +50,7 @@ def test_peg_jobs_1_runs_every_job_in_the_calling_process_and_a_bad_value_is_nam
 def test_the_same_calls_run_on_a_dask_cluster_named_by_the_environment(monkeypatch):
     distributed = pytest.importorskip("dask.distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         monkeypatch.setenv(SCHEDULER_VARIABLE, cluster.scheduler_address)
         out = run_parallel(square_and_worker, [3, 4], progress=False)
         workers = set(cluster.scheduler.workers)
@@ -66,7 +66,7 @@ def one_worker_cluster(monkeypatch):
     distributed = pytest.importorskip("dask.distributed")
     with dask.config.set({"distributed.scheduler.allowed-failures": 1}), \
             distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                     dashboard_address=None) as cluster:
+                                     dashboard_address=":0") as cluster:
         monkeypatch.setenv(SCHEDULER_VARIABLE, cluster.scheduler_address)
         yield cluster
         with distributed.Client(cluster) as client:  # a killed worker's restart must end before the cluster closes

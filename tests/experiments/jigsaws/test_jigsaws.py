@@ -294,7 +294,7 @@ def test_vote_graph_hasse_and_extremes():
     roots, sinks = A.extremes(learn_graph(pd.DataFrame([[5, 4, 3, 2, 1, 1]], columns=specs)))
     assert roots == ["TR"] and sinks == ["P", "Q"]
     with pytest.raises(ValueError, match="same specs"):
-        A.vote_graph([graphs[0], learn_graph([[1, 2, 3, 4, 5, 6]])])
+        A.vote_graph([graphs[0], learn_graph([[1, 2, 3, 4, 5, 6]], check_scales=False)])
 
 
 # --- the paper's figure as transcribed in notebook 05 ---
