@@ -3,9 +3,9 @@ waits on joblib workers leaves them running, orphaned, for as long as their jobs
 beside a restarted run of the same jobs). `workers_end_with_the_run` turns that signal into SystemExit, so
 joblib aborts and kills its workers on the way out.
 
-It is a module of its own, used by the commands that run for hours (`peg_utils.experiments.mir.paper_budget`),
-not by `peg_utils.rl.runs`: a job's record name hashes the code its module imports, `rl.runs` among it, so an
-edit there would rename every saved run.
+A signal handler belongs to a program's entry point, not to a library call, so the commands that run for hours
+(`peg_utils.experiments.mir.paper_budget`) use it and `peg_utils.rl.runs.run_parallel` does not: inside a Jupyter
+kernel, for one, IPython would catch the SystemExit and the kernel would outlive its SIGTERM.
 """
 
 from __future__ import annotations
