@@ -1,5 +1,7 @@
 """peg_utils.stats: the one home of the package's intervals, differences, Bonferroni and clipping."""
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy import stats as sps
@@ -35,10 +37,17 @@ def test_rates_clip_to_0_1_and_differences_to_minus_1_1():
     assert ref.low < -1.0 and lo == -1.0 and hi == pytest.approx(min(1.0, ref.high))
 
 
-def test_welch_is_a_point_only_when_neither_arm_spreads():
+def test_welch_is_scipys_interval_and_a_point_only_when_neither_arm_spreads():
+    a, b = [0.8, 0.7, 0.9], [0.6, 0.65, 0.8]
+    diff, (lo, hi) = stats.welch_difference(a, b)
+    ref = sps.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
+    assert diff == pytest.approx(np.mean(a) - np.mean(b)) and (lo, hi) == pytest.approx((ref.low, ref.high))
     assert stats.welch_difference([0.5, 0.5], [0.4, 0.4]) == (pytest.approx(0.1), [pytest.approx(0.1)] * 2)
-    _, (lo, hi) = stats.welch_difference([1.0, 1.0, 1.0], [0.2, 0.5, 0.8])
-    assert hi - lo > 0.5
+    _, (lo, hi) = stats.welch_difference([1.0, 1.0, 1.0], [0.2, 0.5, 0.8])  # one arm without spread: an interval
+    with warnings.catch_warnings():  # scipy warns of the arm without spread
+        warnings.simplefilter("ignore", RuntimeWarning)
+        ref = sps.ttest_ind([1.0, 1.0, 1.0], [0.2, 0.5, 0.8], equal_var=False).confidence_interval(0.95)
+    assert hi - lo > 0.5 and (lo, hi) == pytest.approx((max(-1.0, ref.low), min(1.0, ref.high)))
 
 
 def test_bonferroni_adjusts_the_critical_value_and_the_p_value():

@@ -50,15 +50,26 @@ def measure(steps: int = 20_000, seed: int = 0) -> dict:
             "steps_per_s": steps / wall, "cpu_steps_per_s": steps / cpu}
 
 
+def cores_busy_elsewhere(seconds: float = 1.0) -> float:
+    """How many cores other processes kept busy over ``seconds`` while this one slept (psutil's system-wide
+    CPU utilisation, in cores): about 0 on an idle machine, about 2 beside two training runs. A timing said to
+    run "with nothing else running" records it, so that the claim is measured, not typed."""
+    import psutil
+
+    return round(psutil.cpu_percent(interval=seconds) / 100 * psutil.cpu_count(), 2)
+
+
 def measure_best(steps: int = 20_000, repeats: int = 3) -> dict:
     """`measure` ``repeats`` times (seeds 0, 1, ...) and keep the fastest repeat, as `timeit` advises: on a
     shared machine a slower repeat also timed its neighbours. Every repeat's own result is under
-    ``"repeats"``."""
+    ``"repeats"``, and the cores other processes kept busy just before (`cores_busy_elsewhere`) under
+    ``"cores_busy_elsewhere"``."""
     if int(repeats) != repeats or repeats < 1:
         raise ValueError(f"repeats must be an integer >= 1, got {repeats}")
+    busy = cores_busy_elsewhere()
     runs = [measure(steps, seed=k) for k in range(int(repeats))]
     best = max(runs, key=lambda run: run["steps_per_s"])
-    return {**best, "repeats": runs}
+    return {**best, "repeats": runs, "cores_busy_elsewhere": busy}
 
 
 #: Per-job training speed targets (env steps/s, both cores busy).

@@ -71,7 +71,7 @@ def table(longer: list[AgentRun], summary: pd.DataFrame, cfg: me.Config) -> pd.D
 
 
 def difference(longer_table: pd.DataFrame, algo: str = "PPO") -> dict | None:
-    """``algo``'s PeGLearn minus expert at the paper's budget (`report.difference`: Welch 95% interval over
+    """``algo``'s PeGLearn minus expert at the paper's budget (`stats.welch_difference`: Welch 95% interval over
     seeds), beside the paper's; None unless `table` gave both agents a value (at least `MIN_SEEDS` seeds)."""
     agents = [f"{algo}_{kind}" for kind in ("peglearn", "expert")]
     if not set(agents) <= set(longer_table.index) or longer_table.loc[agents, "success"].isna().any():

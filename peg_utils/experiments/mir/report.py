@@ -50,21 +50,16 @@ def ranking_without(Z: pd.DataFrame, drop: list[str], eps: float) -> dict:
             "weights_without": dict(zip(reduced.specs, reduced.weights.tolist())), "rank_corr": float(rho)}
 
 
-def difference(a, b) -> tuple[float, list[float]]:
-    """mean(a) - mean(b) over independent seeds and its 95% Welch t-interval in [-1, 1]
-    (`stats.welch_difference`: a point only when neither arm has any spread)."""
-    return welch_difference(a, b)
-
-
 def comparisons(summary: pd.DataFrame, algos=("PPO", "TD3")) -> pd.DataFrame:
     """Per algorithm of ``algos``: PeGLearn minus expert success (ours, with its interval) beside the
     paper's, whether the paper's difference lies inside our interval, and the row verdict (computed here once,
     as summary.md judges the metrics row: "no interval" when every seed of both arms is alike)."""
     rows = []
     for algo in algos:
-        ours, ci = difference(summary.loc[f"{algo}_peglearn", "per_seed"], summary.loc[f"{algo}_expert", "per_seed"])
+        peglearn, expert = summary.loc[f"{algo}_peglearn", "per_seed"], summary.loc[f"{algo}_expert", "per_seed"]
+        ours, ci = welch_difference(peglearn, expert)  # 95% Welch interval in [-1, 1]; a point if neither varies
         paper = round(PAPER[f"{algo}_peglearn"] - PAPER[f"{algo}_expert"], 3)
-        a = summary.loc[f"{algo}_peglearn", "per_seed"] + summary.loc[f"{algo}_expert", "per_seed"]
+        a = peglearn + expert
         constant = len(set(a)) == 1  # every seed of both arms alike: no interval can be formed
         ours, lo, hi = round(ours, 3), round(ci[0], 3), round(ci[1], 3)
         rows.append({"algo": algo, "paper_diff": paper, "ours_diff": ours, "ci_lo": lo, "ci_hi": hi,
@@ -263,11 +258,12 @@ def improvement_probability(summary: pd.DataFrame, seed: int = 0, algos=("PPO", 
 
 def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.DataFrame, runs_table: pd.DataFrame,
                  cfg, demo_success, collisions_rated_safe: int, n_collisions: int,
-                 env_bench: dict, fitted) -> list[dict]:
+                 env_bench: dict, fitted, fit_busy: float) -> list[dict]:
     """Notebook 03's rows of metrics.json, the paper's numbers from `peg_utils.paper`.
-    ``env_bench``: `bench.measure_best`'s result (the fastest repeat, and every repeat).
+    ``env_bench``: `bench.measure_best`'s result (the fastest repeat, every repeat, the cores busy elsewhere).
     ``fitted``: the reward inference (`agents.fit_reward`'s LfD-STL result) timed in the notebook itself, with no
-    runs beside it (the runs' own times share the cores with another run and are only quoted)."""
+    runs beside it (the runs' own times share the cores with another run and are only quoted); ``fit_busy``: the
+    cores other processes kept busy just before it (`bench.cores_busy_elsewhere`)."""
     def success_row(key, agent, steps):
         s = summary.loc[agent]
         return {"key": key, "label": f"{LABELS[agent]} ({steps:,} steps): success, mean over {int(s.n_seeds)} seeds "
@@ -307,9 +303,11 @@ def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.Data
               "paper": 0, "reproduced": collisions_rated_safe, "unit": "demos", "kind": "setup"},
              {"key": "mir_env_steps_per_s",
               "label": f"MirNavEnv env steps/s, one core, random actions (fastest of {len(env_bench['repeats'])} "
-                       f"repeats of {env_bench['steps']:,} steps)", "paper": None,
+                       f"repeats of {env_bench['steps']:,} steps; other processes: "
+                       f"{env_bench['cores_busy_elsewhere']:.2f} cores busy just before)", "paper": None,
               "reproduced": round(env_bench["steps_per_s"]), "unit": "steps/s",
-              "repeats_steps_per_s": [round(rep["steps_per_s"]) for rep in env_bench["repeats"]]},
+              "repeats_steps_per_s": [round(rep["steps_per_s"]) for rep in env_bench["repeats"]],
+              "cores_busy_elsewhere": env_bench["cores_busy_elsewhere"]},
              {"key": "mir_ppo_train_steps_per_s", "label": "PPO training env steps/s per run, both cores busy "
               "(learning-curve evaluations left out; mean over runs)", "paper": None,
               "reproduced": round(float(speed["PPO"])), "unit": "steps/s"},
@@ -317,12 +315,14 @@ def metrics_rows(summary: pd.DataFrame, comp: pd.DataFrame, improvement: pd.Data
               "(learning-curve evaluations left out; mean over runs)", "paper": None,
               "reproduced": round(float(speed["TD3"])), "unit": "steps/s"},
              {"key": "mir_reward_inference_s",
-              "label": f"PeGLearn reward inference (scores + MLP), CPU, seed 0, timed in the notebook with nothing "
-                       f"else running (inside the {len(during_runs)} runs, sharing the 2 cores: "
+              "label": f"PeGLearn reward inference (scores + MLP), CPU, seed 0, timed in the notebook (other "
+                       f"processes: {fit_busy:.2f} cores busy just before; inside the {len(during_runs)} runs, sharing "
+                       f"the 2 cores: "
                        f"{during_runs.min():.1f}-{during_runs.max():.1f} s; paper: < {REWARD_SECONDS:g} s)",
               "paper": REWARD_SECONDS, "reproduced": round(float(fitted.seconds), 1), "unit": "s",
               "mlp_s": round(float(fitted.reward.train_seconds), 1), "mlp_epochs": int(fitted.reward.epochs),
-              "bound": "upper", "during_runs_s": [round(float(v), 1) for v in during_runs]}]
+              "bound": "upper", "during_runs_s": [round(float(v), 1) for v in during_runs],
+              "cores_busy_elsewhere": fit_busy}]
     return rows
 
 

@@ -1,11 +1,9 @@
 """Notebook 03's run plan, summaries over seeds and the comparisons and budget rule of its report."""
 
-import warnings
 
 import numpy as np
 import pandas as pd
 import pytest
-from scipy import stats
 
 from peg_utils.experiments.mir import agents as ma
 from peg_utils.experiments.mir import budgets
@@ -36,24 +34,6 @@ def test_summary_and_curves_group_runs_by_agent():
     assert steps.tolist() == [50, 100] and rates.tolist() == [[0.3, 0.6], [0.4, 0.8]]
     with pytest.raises(ValueError, match="unknown agent"):
         ma.run_agent(("SAC", "expert", 0, budgets.config("fast")))
-
-
-def test_difference_is_the_welch_interval():
-    a, b = [0.8, 0.7, 0.9], [0.6, 0.65, 0.8]
-    diff, (lo, hi) = mr.difference(a, b)
-    ref = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
-    assert diff == pytest.approx(np.mean(a) - np.mean(b)) and (lo, hi) == pytest.approx((ref.low, ref.high))
-    assert mr.difference([0.5, 0.5], [0.4, 0.4]) == (pytest.approx(0.1), [pytest.approx(0.1)] * 2)
-
-
-def test_difference_is_an_interval_when_only_one_arm_has_no_spread():
-    """Three seeds at 1.0 against a spread arm: the spread arm's variance still gives a Welch interval."""
-    diff, (lo, hi) = mr.difference([1.0, 1.0, 1.0], [0.2, 0.5, 0.8])
-    with warnings.catch_warnings():  # scipy warns of the arm without spread
-        warnings.simplefilter("ignore", RuntimeWarning)
-        ref = stats.ttest_ind([1.0, 1.0, 1.0], [0.2, 0.5, 0.8], equal_var=False).confidence_interval(0.95)
-    assert diff == pytest.approx(0.5) and hi - lo > 0.5
-    assert (lo, hi) == pytest.approx((max(-1.0, ref.low), min(1.0, ref.high)))  # a difference of rates: in [-1, 1]
 
 
 def test_comparisons_check_the_papers_difference_against_ours():

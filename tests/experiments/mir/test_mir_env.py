@@ -1,6 +1,7 @@
 """Tests for peg_utils.experiments.mir.env: kinematics, lidar, collision/goal, episode ends, seeding, check_env."""
 
 import math
+import os
 import warnings
 
 import numpy as np
@@ -469,8 +470,26 @@ def test_bench_measure_best_keeps_the_fastest_repeat_and_every_repeat():
     assert len(rates) == 3 and best["steps_per_s"] == max(rates)
     seeded = [bench_mir.measure(200, seed=k)["episodes"] for k in range(3)]
     assert [rep["episodes"] for rep in best["repeats"]] == seeded
+    assert 0 <= best["cores_busy_elsewhere"] <= os.cpu_count()
     with pytest.raises(ValueError, match="repeats"):
         bench_mir.measure_best(steps=200, repeats=0)
+
+
+def test_cores_busy_elsewhere_sees_a_process_spinning_beside_it():
+    """The check behind "timed with nothing else running": a child process spinning one core for the whole
+    window reads as at least half a core busy, whatever else the machine runs (a check that saw nothing would
+    read 0 on an idle machine and fail here)."""
+    import subprocess
+    import sys
+    import time
+
+    spin = subprocess.Popen([sys.executable, "-c", "import time\nt = time.time()\nwhile time.time() - t < 20: pass"])
+    try:
+        time.sleep(0.5)  # the child is up and spinning
+        assert bench_mir.cores_busy_elsewhere(1.0) >= 0.5
+    finally:
+        spin.kill()
+        spin.wait()
 
 
 def test_bench_main_prints_and_returns_the_rate(capsys):
