@@ -196,27 +196,36 @@ def test_a_cache_record_says_what_ran_and_refuses_what_json_cannot_hold(tmp_path
         run_parallel(logged, items, n_jobs=1, progress=False, cache=cache)
 
 
-def test_a_killed_run_loses_only_its_jobs_in_flight(tmp_path, monkeypatch):
-    """SIGKILL (no clean-up at all) half way: the finished jobs' files are whole, the next call finishes."""
-    import os
-    import signal
+def _child(code: str):
+    """A Python process running ``code`` after ``run_parallel`` and this folder's modules are importable, with no
+    Dask scheduler named."""
     import subprocess
     import sys
+
+    here = Path(__file__).parent
+    env = {k: v for k, v in os.environ.items() if k != SCHEDULER_VARIABLE}
+    prelude = f"import sys\nsys.path.insert(0, {str(here)!r})\nfrom peg_utils.rl.runs import run_parallel\n"
+    return subprocess.Popen([sys.executable, "-c", prelude + code], env={**env, "PYTHONPATH": str(here.parents[1])})
+
+
+def _wait_until(done, seconds: float = 60.0) -> None:
     import time
-    from pathlib import Path
+
+    deadline = time.time() + seconds
+    while not done() and time.time() < deadline:
+        time.sleep(0.05)
+
+
+def test_a_killed_run_loses_only_its_jobs_in_flight(tmp_path, monkeypatch):
+    """SIGKILL (no clean-up at all) half way: the finished jobs' files are whole, the next call finishes."""
+    import signal
 
     monkeypatch.delenv(SCHEDULER_VARIABLE, raising=False)
     log, cache = tmp_path / "log", tmp_path / "cache"
     items = [(str(log), k, str(tmp_path / "no-flag"), 0.4) for k in range(8)]
-    here = Path(__file__).parent
-    child = (f"import sys; sys.path.insert(0, {str(here)!r}); from test_runs import logged; "
-             f"from peg_utils.rl.runs import run_parallel; "
-             f"run_parallel(logged, {items!r}, n_jobs=1, progress=False, cache={str(cache)!r})")
-    env = {k: v for k, v in os.environ.items() if k != SCHEDULER_VARIABLE}
-    proc = subprocess.Popen([sys.executable, "-c", child], env={**env, "PYTHONPATH": str(here.parents[1])})
-    deadline = time.time() + 60
-    while len(list(cache.glob("*.json"))) < 3 and time.time() < deadline:
-        time.sleep(0.05)
+    proc = _child("from test_runs import logged\n"
+                  f"run_parallel(logged, {items!r}, n_jobs=1, progress=False, cache={str(cache)!r})")
+    _wait_until(lambda: len(list(cache.glob("*.json"))) >= 3)
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
     finished = len(list(cache.glob("*.json")))
@@ -240,25 +249,16 @@ def test_a_terminated_run_stops_its_workers_too(tmp_path, monkeypatch, cached):
     its joblib workers with it, rather than leaving them training for hours beside a restarted run (without it
     they outlive the run: this test fails)."""
     import signal
-    import subprocess
-    import sys
     import time
 
     import psutil
 
     monkeypatch.delenv(SCHEDULER_VARIABLE, raising=False)
-    here = Path(__file__).parent
     cache = repr(str(tmp_path / "cache")) if cached else "None"
-    child = (f"import sys; sys.path.insert(0, {str(here)!r}); from test_runs import pid_then_sleep; "
-             f"from peg_utils.rl.runs import run_parallel\n"
-             f"from peg_utils.rl.terminate import workers_end_with_the_run\n"
-             f"with workers_end_with_the_run():\n"
-             f"    run_parallel(pid_then_sleep, [{str(tmp_path)!r}] * 2, n_jobs=2, progress=False, cache={cache})")
-    env = {k: v for k, v in os.environ.items() if k != SCHEDULER_VARIABLE}
-    proc = subprocess.Popen([sys.executable, "-c", child], env={**env, "PYTHONPATH": str(here.parents[1])})
-    deadline = time.time() + 60
-    while len(list(tmp_path.glob("*.pid"))) < 2 and time.time() < deadline:
-        time.sleep(0.1)
+    proc = _child("from test_runs import pid_then_sleep\nfrom peg_utils.rl.terminate import workers_end_with_the_run\n"
+                  "with workers_end_with_the_run():\n"
+                  f"    run_parallel(pid_then_sleep, [{str(tmp_path)!r}] * 2, n_jobs=2, progress=False, cache={cache})")
+    _wait_until(lambda: len(list(tmp_path.glob("*.pid"))) >= 2)
     workers = [int(p.stem) for p in tmp_path.glob("*.pid")]
     assert len(workers) == 2 and proc.poll() is None
     proc.send_signal(signal.SIGTERM)
