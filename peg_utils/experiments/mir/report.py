@@ -1,11 +1,10 @@
 """Notebook 03's comparisons and generated text: expert vs PeGLearn differences over seeds, what the
-learning curves say about the budget, the constant specs of the DAG, and the closing table."""
+learning curves say about the budget, and the closing table (the constant specs: `constant_specs`)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from peg_utils import paper
 from peg_utils.plotting import METHOD_COLORS
@@ -29,25 +28,6 @@ READING = {"consistent": "inside our interval, which is narrow enough to tell (c
 #: Budget rule, fixed before the runs: a curve has reached its plateau when the mean success of its last
 #: three checkpoints is within PLATEAU_TOL of the three before them.
 PLATEAU_TOL = 0.05
-
-
-def constant_specs(raw: pd.DataFrame, tol: float = 1e-9) -> list[str]:
-    """Specs whose raw robustness is the same for every demonstration (a column that ranks nothing)."""
-    return [c for c in raw.columns if float(raw[c].max() - raw[c].min()) <= tol]
-
-
-def ranking_without(Z: pd.DataFrame, drop: list[str], eps: float) -> dict:
-    """How the demonstrations' ranking by r = Z w changes when the specs ``drop`` are left out:
-    the DAG is relearned on the rest and the two rankings compared (Spearman)."""
-    from peg_utils.peglearn import learn_graph
-    from peg_utils.rewards import demo_scores
-
-    full = learn_graph(Z, eps=eps)
-    kept = Z.drop(columns=drop)
-    reduced = learn_graph(kept, eps=eps)
-    rho = stats.spearmanr(demo_scores(Z, full.weights), demo_scores(kept, reduced.weights)).statistic
-    return {"weights_all": dict(zip(full.specs, full.weights.tolist())),
-            "weights_without": dict(zip(reduced.specs, reduced.weights.tolist())), "rank_corr": float(rho)}
 
 
 def comparisons(summary: pd.DataFrame, algos=("PPO", "TD3")) -> pd.DataFrame:

@@ -54,14 +54,6 @@ def test_budget_rule_flags_a_curve_still_rising():
     assert out.loc["a", "success_at_half"] == pytest.approx(0.7)
 
 
-def test_constant_specs_and_their_effect_on_the_ranking():
-    rng = np.random.default_rng(0)
-    Z = pd.DataFrame({"g": rng.uniform(-1, 1, 12), "v": np.full(12, 0.76), "s": rng.uniform(-1, 1, 12)})
-    assert mr.constant_specs(Z) == ["v"]
-    out = mr.ranking_without(Z, ["v"], eps=0.1)
-    assert set(out["weights_without"]) == {"g", "s"} and -1 <= out["rank_corr"] <= 1
-
-
 def test_improvement_over_demos_shifts_mean_and_interval():
     summary = pd.DataFrame({"success": [0.8, 0.9], "ci_lo": [0.7, 0.85], "ci_hi": [0.9, 0.95]},
                            index=["PPO_peglearn", "TD3_peglearn"])
