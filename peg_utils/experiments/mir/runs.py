@@ -126,6 +126,17 @@ def earlier_runs(cache, cfg: me.Config, agents=AGENTS, besides: set[str] = froze
 
 
 
+def every_budgets_jobs() -> dict:
+    """Notebook 03's jobs over every budget of `budgets.CONFIGS`, per records folder: ``{"runs": (run_record,
+    items), "runs_centred": (centred.run_centred, items)}`` (the loitering test's for either algorithm)."""
+    from .budgets import CONFIGS
+    from .centred import run_centred
+
+    agents = [item for cfg in CONFIGS.values() for item in plan(cfg)]
+    centred = [(algo, seed, cfg) for cfg in CONFIGS.values() for algo in ("PPO", "TD3") for seed in range(cfg.seeds)]
+    return {"runs": (run_record, agents), "runs_centred": (run_centred, centred)}
+
+
 def carry_over_runs(cache, old_codes: dict, why: str, note: dict | None = None) -> dict:
     """`peg_utils.rl.carry_over.carry_over` for every budget's runs in ``cache`` (``results/03_mir_navigation/
     runs``): notebook 03's (`agents.run_record` over `agents.plan` of each budget in `budgets.CONFIGS`) and,
@@ -136,12 +147,8 @@ def carry_over_runs(cache, old_codes: dict, why: str, note: dict | None = None) 
 
     from peg_utils.rl.carry_over import carry_over
 
-    from .budgets import CONFIGS
-    from .centred import run_centred
-
-    cache = Path(cache)
-    agents = [item for cfg in CONFIGS.values() for item in plan(cfg)]
-    centred = [(algo, seed, cfg) for cfg in CONFIGS.values() for algo in ("PPO", "TD3") for seed in range(cfg.seeds)]
-    return {"agents": len(carry_over(run_record, agents, cache, old_codes["agents"], why, note)),
-            "centred": len(carry_over(run_centred, centred, cache.with_name("runs_centred"), old_codes["centred"],
-                                      why, note))}
+    cache, jobs, moved = Path(cache), every_budgets_jobs(), {}
+    for job, folder in (("agents", "runs"), ("centred", "runs_centred")):
+        fn, items = jobs[folder]
+        moved[job] = len(carry_over(fn, items, cache.with_name(folder), old_codes[job], why, note))
+    return moved

@@ -9,29 +9,18 @@ from pathlib import Path
 
 from peg_utils.experiments.mir import budgets
 from peg_utils.experiments.mir import runs as mruns
-from peg_utils.experiments.mir.agents import plan, run_record
 from peg_utils.experiments.mir.centred import run_centred
 from peg_utils.rl.runs import code_hash, job_key
 
 RESULTS = Path(__file__).resolve().parents[3] / "results" / "03_mir_navigation"
 
 
-def _todays_items() -> dict:
-    """Per records folder: its job function and today's plan items of every budget, by their repr (a record keeps
-    its item's repr)."""
-    agents = [item for cfg in budgets.CONFIGS.values() for item in plan(cfg)]
-    centred = [(algo, seed, cfg) for cfg in budgets.CONFIGS.values() for algo in ("PPO", "TD3")
-               for seed in range(cfg.seeds)]
-    return {"runs": (run_record, {repr(i): i for i in agents}),
-            "runs_centred": (run_centred, {repr(i): i for i in centred})}
-
-
 def _misnamed(code_of) -> tuple[list[str], int]:
     """The committed records of today's plan items whose name is not ``job_key`` under ``code_of(fn)``, and how
     many such records were checked. Records of earlier settings (other Configs) are left to `mruns.earlier_runs`."""
     wrong, checked = [], 0
-    for folder, (fn, items) in _todays_items().items():
-        code = code_of(fn)
+    for folder, (fn, jobs) in mruns.every_budgets_jobs().items():
+        code, items = code_of(fn), {repr(i): i for i in jobs}  # a record keeps its item's repr
         for path in sorted((RESULTS / folder).glob("*.json")):
             item = items.get(json.loads(path.read_text())["item"])
             if item is not None:
