@@ -119,24 +119,35 @@ def curves_figure(longer: list[AgentRun], algo: str, cfg: me.Config | None = Non
     return fig
 
 
-def progress_text(longer: list[AgentRun], steps_per_s: float, cfg: me.Config | None = None) -> str:
-    """How many of each algorithm's planned paper-budget runs are recorded and, for TD3 while not complete,
-    what the rest cost per run: at the recorded TD3 paper-budget runs' own mean speed, or before there is one at
-    ``steps_per_s`` (this budget's measured TD3 speed)."""
+def progress_text(cache, steps_per_s: float, cfg: me.Config | None = None) -> str:
+    """Per algorithm, how many of its planned paper-budget runs have records in ``cache``, how many invocations
+    of the command finished them and at which commits (`runs.records_provenance`), and, for TD3 while not
+    complete, what the rest cost per run: at the recorded TD3 paper-budget runs' own mean speed, or before there
+    is one at ``steps_per_s`` (this budget's measured TD3 speed)."""
     cfg = cfg or budgets.config("paper")
     lines = []
     for algo, agents in ALGOS.items():
-        planned, done = len(agents) * cfg.seeds, sum(r.algo == algo for r in longer)
-        if done == planned:
-            continue
-        steps, own = _planned_steps(cfg, algo), [r.steps / r.train_seconds for r in longer if r.algo == algo]
-        speed, whose = ((sum(own) / len(own), "the recorded runs' mean") if own
-                        else (steps_per_s, "this budget's TD3 runs"))
-        hours = steps / speed / 3600 if algo == "TD3" else None
-        cost = (f" At {speed:,.0f} steps/s per run ({whose}) a run takes {hours:.1f} h, "
-                f"{hours * (planned - done):.0f} CPU-hours for the rest." if hours else "")
-        lines.append(f"- **{algo} at {steps:,} steps**: {done} of {planned} planned runs recorded; "
-                     f"`{_command(algo)}` runs the rest, resuming where it stopped.{cost}")
+        longer, made = recorded(cache, cfg, agents), mruns.records_provenance(cache, cfg, agents)
+        planned, done = len(agents) * cfg.seeds, len(longer)
+        line = f"- **{algo} at {_planned_steps(cfg, algo):,} steps**: {done} of {planned} planned runs recorded"
+        if done:
+            resumed = ("; a run resumed from its checkpoints counts in the invocation that finished it"
+                       if algo == "TD3" else "")
+            calls, commits = made["invocations"], made["commits"]
+            line += (f", finished by {calls} invocation{'s' if calls > 1 else ''} of `{_command(algo)}` "
+                     f"(commit{'s' if len(commits) > 1 else ''} {', '.join(commits)}{resumed})")
+        if done < planned:
+            steps, own = _planned_steps(cfg, algo), [r.steps / r.train_seconds for r in longer]
+            speed, whose = ((sum(own) / len(own), "the recorded runs' mean") if own
+                            else (steps_per_s, "this budget's TD3 runs"))
+            line += f"; `{_command(algo)}` runs the rest, resuming where it stopped."
+            if algo == "TD3":
+                hours = steps / speed / 3600
+                line += (f" At {speed:,.0f} steps/s per run ({whose}) a run takes {hours:.1f} h, "
+                         f"{hours * (planned - done):.0f} CPU-hours for the rest.")
+        else:
+            line += "."
+        lines.append(line)
     return "\n".join(lines)
 
 

@@ -18,12 +18,12 @@ PAPER_CFG = budgets.config("paper")
 CODE = code_hash(run_record.__module__)
 
 
-def _write(folder, name, item, rate, curve, train_seconds=1.0):
+def _write(folder, name, item, rate, curve, train_seconds=1.0, started="2026-01-01T00:00:00", commit="ccc"):
     key = job_key(run_record, item, CODE)
     run = AgentRun(item[0], item[1], item[2], PAPER_CFG.ppo_steps, SuccessRate(int(rate * 100), 100, rate, (0.0, 1.0)),
                    curve, train_seconds)
-    (folder / f"{name}.json").write_text(json.dumps({"key": key, "item": repr(item), "commit": "ccc",
-                                                     "result": run.record()}))
+    (folder / f"{name}.json").write_text(json.dumps({"key": key, "item": repr(item), "commit": commit,
+                                                     "call_started": started, "result": run.record()}))
     return key
 
 
@@ -116,16 +116,32 @@ def test_earlier_runs_leave_out_the_records_shown_at_the_paper_budget(folder):
 
 def test_the_progress_counts_each_algorithms_recorded_runs_and_costs_the_rest_from_the_measured_speed(folder):
     path, _ = folder
-    text = pb.progress_text(pb.recorded(path), 250.0, PAPER_CFG).splitlines()
+    text = pb.progress_text(path, 250.0, PAPER_CFG).splitlines()
     planned = 2 * PAPER_CFG.seeds
     assert text[0].startswith("- **PPO at 3,000,000 steps**") and f"6 of {planned} planned runs recorded" in text[0]
+    assert "finished by 1 invocation of `python -m peg_utils.experiments.mir.paper_budget` (commit ccc)" in text[0]
     hours = PAPER_CFG.td3_steps / 300 / 3600          # the recorded TD3 run's own speed, not the 250 given
     assert f"1 of {planned} planned runs recorded" in text[1] and "--algo TD3" in text[1]
     assert f"{hours:.1f} h" in text[1] and f"{hours * (planned - 1):.0f} CPU-hours for the rest" in text[1]
     assert "300 steps/s per run (the recorded runs' mean)" in text[1]
-    before = pb.progress_text(pb.recorded(path, agents=pb.AGENTS), 250.0, PAPER_CFG).splitlines()
+    assert "counts in the invocation that finished it" in text[1] and "checkpoints" not in text[0]
+    (path / "td3.json").unlink()
+    before = pb.progress_text(path, 250.0, PAPER_CFG).splitlines()
     assert "0 of" in before[1] and "250 steps/s per run (this budget's TD3 runs)" in before[1]   # no TD3 record yet
-    assert f"{PAPER_CFG.td3_steps / 250 / 3600:.1f} h" in before[1]
+    assert f"{PAPER_CFG.td3_steps / 250 / 3600:.1f} h" in before[1] and "invocation" not in before[1]
+
+
+def test_a_complete_algorithm_says_how_many_invocations_and_commits_finished_its_runs(tmp_path):
+    flat = _curve([0.8] * 10)
+    for item in plan(PAPER_CFG, pb.AGENTS):
+        late = item[2] >= 3                           # seeds 3 and 4 come from a second invocation at another commit
+        _write(tmp_path, f"{item[1]}{item[2]}", item, 0.8, flat, started="2026-01-0" + ("2" if late else "1"),
+               commit="bbb" if late else "aaa")
+    ppo = pb.progress_text(tmp_path, 250.0, PAPER_CFG).splitlines()[0]
+    assert ppo == (f"- **PPO at 3,000,000 steps**: {2 * PAPER_CFG.seeds} of {2 * PAPER_CFG.seeds} planned runs "
+                   "recorded, finished by 2 invocations of `python -m peg_utils.experiments.mir.paper_budget` "
+                   "(commits aaa, bbb).")
+    assert "runs the rest" not in ppo and "CPU-hours" not in ppo
 
 
 def test_the_curves_figure_is_drawn_per_algorithm_from_its_records_only(folder):
