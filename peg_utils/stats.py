@@ -109,13 +109,10 @@ def probability_of_improvement(a, b) -> float:
 
 
 def interquartile_mean(values) -> float:
-    """Mean of the middle 50% of ``values`` (sorted; the outer quarters dropped, fractional ends
-    weighted), robust to one outlying run where the mean is not."""
-    x = np.sort(_values(values))
-    n = x.size
-    lo, hi = 0.25 * n, 0.75 * n  # the middle half of [0, n), one unit of width per value
-    weights = np.clip(np.minimum(np.arange(1, n + 1), hi) - np.maximum(np.arange(n), lo), 0.0, None)
-    return float(weights @ x / weights.sum())
+    """Mean of the middle 50% of ``values``: a quarter of them, rounded down, dropped at each end
+    (scipy's ``trim_mean(values, 0.25)``, as rliable computes its IQM), robust to one outlying run
+    where the mean is not."""
+    return float(stats.trim_mean(_values(values), 0.25))
 
 
 def stratified_bootstrap(statistic, arms, n_resamples: int = 2000, seed: int = 0) -> tuple[float, list[float]]:

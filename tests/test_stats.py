@@ -79,6 +79,8 @@ def test_probability_of_improvement_and_interquartile_mean_match_direct_counts()
     assert probability_of_improvement([0.9, 0.8, 0.7], [0.1, 0.2]) == 1.0
     assert probability_of_improvement([0.5, 0.5], [0.5]) == 0.5  # ties count half
     assert interquartile_mean([0, 1, 2, 3, 100, 200, 300, 400]) == np.mean([2, 3, 100, 200])
-    assert interquartile_mean([0, 1, 2, 3, 4]) == pytest.approx((0.75 * 1 + 2 + 0.75 * 3) / 2.5)  # 1.25 values each end
+    # floor(n / 4) whole runs dropped at each end, as rliable's IQM (not 1.25 runs weighted off each end: 1.6)
+    assert interquartile_mean([4, 0, 1, 0, 4]) == pytest.approx(5 / 3)
+    assert interquartile_mean([5, 0, 1, 2, 3, 4, 100]) == pytest.approx(3.0)
     point, (lo, hi) = stratified_bootstrap(probability_of_improvement, [[0.9, 0.8, 0.1], [0.2, 0.3]], seed=1)
     assert point == pytest.approx(2 / 3) and 0 <= lo <= point <= hi <= 1
