@@ -128,8 +128,8 @@ def progress_text(cache, steps_per_s: float, cfg: me.Config | None = None) -> st
     lines = []
     for algo, agents in ALGOS.items():
         longer, made = recorded(cache, cfg, agents), mruns.records_provenance(cache, cfg, agents)
-        planned, done = len(agents) * cfg.seeds, len(longer)
-        line = f"- **{algo} at {_planned_steps(cfg, algo):,} steps**: {done} of {planned} planned runs recorded"
+        planned, done, steps = len(agents) * cfg.seeds, len(longer), _planned_steps(cfg, algo)
+        line = f"- **{algo} at {steps:,} steps**: {done} of {planned} planned runs recorded"
         if done:
             resumed = ("; a run resumed from its checkpoints counts in the invocation that finished it"
                        if algo == "TD3" else "")
@@ -137,7 +137,7 @@ def progress_text(cache, steps_per_s: float, cfg: me.Config | None = None) -> st
             line += (f", finished by {calls} invocation{'s' if calls > 1 else ''} of `{_command(algo)}` "
                      f"(commit{'s' if len(commits) > 1 else ''} {', '.join(commits)}{resumed})")
         if done < planned:
-            steps, own = _planned_steps(cfg, algo), [r.steps / r.train_seconds for r in longer]
+            own = [r.steps / r.train_seconds for r in longer]
             speed, whose = ((sum(own) / len(own), "the recorded runs' mean") if own
                             else (steps_per_s, "this budget's TD3 runs"))
             line += f"; `{_command(algo)}` runs the rest, resuming where it stopped."
